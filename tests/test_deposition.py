@@ -63,3 +63,33 @@ def test_periodic_wrap_of_a_grain_near_the_seam():
     np.testing.assert_allclose(w[0, 0] + w[0, 1], 0.75)
     np.testing.assert_allclose(w[-2, 0] + w[-2, 1], 0.25)
     assert np.all(w[-1] == 0)
+
+
+@pytest.mark.parametrize("periodic", [(False, False), (True, True)])
+def test_one_pass_grain_deposition_and_force_gather_are_the_numpy_paths(periodic):
+    """The Darcy gas step's fused kernels (issue 7) give the bits of the general paths:
+    area and area x velocity (zero for fixed grains) deposited from the grain arrays, and
+    the gathered grain forces area x interpolation with their total ``F.sum(axis=0)``."""
+    from fvdem.particles.set import ParticleSet
+
+    rng = np.random.default_rng(7)
+    n = 400
+    pos = np.c_[rng.uniform(-0.3, 1.3, n), rng.uniform(0.0, 1.4, n)]  # some off the mesh
+    p = ParticleSet(pos, rng.standard_normal((n, 2)), rng.uniform(0.01, 0.03, n), 2500.0,
+                    fixed=rng.random(n) < 0.2)
+    dep = Deposition(G, periodic)
+    pos_out, vel_out = np.empty((n, 2)), np.empty((n, 2))
+    sums = dep.deposit_grains(p, pos_out, vel_out)
+    vel = np.where(p.fixed[:, None], 0.0, p.velocity)
+    q = np.c_[p.area, p.area[:, None] * vel]
+    np.testing.assert_array_equal(sums, dep.deposit_sums(p.position, q))
+    np.testing.assert_array_equal(pos_out, p.position)
+    np.testing.assert_array_equal(vel_out, vel)
+    assert np.all(vel_out[p.fixed] == 0.0) and np.any(vel_out[~p.fixed] != 0.0)
+    again = dep.deposit_grains(p, pos_out, vel_out, out=sums)  # reused buffer: zeroed first
+    np.testing.assert_array_equal(again, dep.deposit_sums(p.position, q))
+    f = rng.standard_normal(G.node_shape + (2,))
+    F, total = dep.gather_area(p, f)
+    ref = p.area[:, None] * dep.interpolate_at(p.position, f)
+    np.testing.assert_array_equal(F, ref)
+    np.testing.assert_array_equal(total, ref.sum(axis=0))

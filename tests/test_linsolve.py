@@ -161,3 +161,40 @@ def test_auto_picks_the_direct_solver_below_the_crossover():
     small.solve(A, b)
     big.solve(A, b)
     assert (small.used, big.used) == ("direct", "amg")
+
+
+@pytest.mark.parametrize("wrap", [(False, False), (True, False), (True, True)])
+def test_envelope_of_the_ldlt_factor_bounds_every_nonzero(wrap):
+    """The L D L^T solve runs over the envelope of L only (issue 7): ``ext`` holds, per
+    row, the first column and, per column, the last row with a nonzero entry, nothing of
+    L lies outside it, it is narrower than the band on a square mesh, and the solve stays
+    exact against scipy on periodic patterns too (where the RCM envelope is ragged)."""
+    from fvdem.operators import Stencil5
+
+    n1 = 24
+    st = Stencil5((n1, n1), wrap)
+    rng = np.random.default_rng(5)
+    st.set(*np.ones((5, n1 * n1)))  # the pattern; then random symmetric couplings w > 0
+    W = sp.triu(st.matrix, 1).tocsr()
+    W.data = rng.uniform(0.5, 2.0, W.nnz)
+    W = W + W.T
+    A = sp.csr_matrix(sp.diags(np.asarray(W.sum(axis=1)).ravel() + 0.05) - W)
+    bl = BandLU(A, symmetric=True)
+    bl.factor(A)
+    n, kl = A.shape[0], bl.kl
+    L = np.zeros((n, n))
+    for i in range(n):
+        for j in range(max(0, i - kl), i):
+            L[i, j] = bl.F[i, j - i + kl]
+    for i in range(n):
+        nz = np.flatnonzero(L[i, :i])
+        assert bl.ext[0, i] == (nz[0] if nz.size else i)
+        nzc = np.flatnonzero(L[i + 1:, i])
+        assert bl.ext[1, i] == (i + 1 + nzc[-1] if nzc.size else i)
+    width = np.arange(n) - bl.ext[0]
+    if not any(wrap):
+        assert width.mean() < 0.8 * kl  # the envelope saves work on a plain square mesh
+    b = rng.standard_normal(n)
+    x = bl.solve(b)
+    xd = spla.spsolve(A.tocsc(), b)
+    assert np.abs(x - xd).max() <= 1e-12 * np.abs(xd).max()

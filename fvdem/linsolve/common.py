@@ -17,6 +17,7 @@ DIRECT_BELOW = 12000  # unknowns: band factorisation below, AMG above (benchmark
 LOG = logging.getLogger("fvdem.linsolve")
 _EMPTY2 = np.zeros((0, 0))
 _EMPTYI = np.zeros(0, dtype=np.int64)
+_EMPTYI2 = np.zeros((2, 0), dtype=np.int64)
 
 
 @dataclass

@@ -4,7 +4,7 @@ Wrapped by :mod:`fvdem.linsolve` (DESIGN.md rule 2: arrays and scalars in). Ever
 is serial in a fixed order, so a solve gives the same bits on every run. Sparse
 matrices are raw CSR arrays ``(indptr, indices, data)``. The band factorisations that
 precondition them are the direct solver's own kernels (:mod:`.band.kernels`: the
-formats of ``F``, ``U``, ``kl``, ``ku``, ``perm`` are documented there).
+formats of ``F``, ``U``, ``ext``, ``kl``, ``ku``, ``perm`` are documented there).
 
 Preconditioner codes of the Krylov kernels: ``0`` Jacobi (the inverse diagonal of
 the matrix itself), ``1`` the band LU ``F`` of a (possibly older) matrix, ``2`` its
@@ -49,11 +49,11 @@ def _inverse_diagonal(indptr, indices, data):
 
 
 @nb.njit(**JIT)
-def _prec(kind, dinv, F, U, kl, ku, perm, r, z, y):
+def _prec(kind, dinv, F, U, ext, kl, ku, perm, r, z, y):
     if kind == 1:
         band_solve(F, kl, ku, perm, r, z, y)
     elif kind == 2:
-        ldlt_solve(F, U, kl, perm, r, z, y)
+        ldlt_solve(F, U, ext, kl, perm, r, z, y)
     else:
         for i in range(r.size):
             z[i] = dinv[i] * r[i]
@@ -76,7 +76,7 @@ def _residual(indptr, indices, data, b, x, r):
 
 
 @nb.njit(**JIT)
-def pcg(indptr, indices, data, b, x, kind, F, U, kl, ku, perm, tol, maxiter):
+def pcg(indptr, indices, data, b, x, kind, F, U, ext, kl, ku, perm, tol, maxiter):
     """Preconditioned CG on an SPD system, ``x`` (the initial guess) updated in place.
 
     Converged when the *true* relative residual ``||b - A x|| / ||b||`` is at most
@@ -95,7 +95,7 @@ def pcg(indptr, indices, data, b, x, kind, F, U, kl, ku, perm, tol, maxiter):
     for _restart in range(4):
         if res <= tol or not math.isfinite(res):
             break
-        _prec(kind, dinv, F, U, kl, ku, perm, r, z, y)
+        _prec(kind, dinv, F, U, ext, kl, ku, perm, r, z, y)
         p[:] = z
         rz = _dot(r, z)
         while its < maxiter:
@@ -110,7 +110,7 @@ def pcg(indptr, indices, data, b, x, kind, F, U, kl, ku, perm, tol, maxiter):
             its += 1
             if math.sqrt(_dot(r, r)) <= tol * bnorm:
                 break
-            _prec(kind, dinv, F, U, kl, ku, perm, r, z, y)
+            _prec(kind, dinv, F, U, ext, kl, ku, perm, r, z, y)
             rz_new = _dot(r, z)
             beta = rz_new / rz
             rz = rz_new
@@ -125,7 +125,7 @@ def pcg(indptr, indices, data, b, x, kind, F, U, kl, ku, perm, tol, maxiter):
 
 
 @nb.njit(**JIT)
-def bicgstab(indptr, indices, data, b, x, kind, F, U, kl, ku, perm, tol, maxiter):
+def bicgstab(indptr, indices, data, b, x, kind, F, U, ext, kl, ku, perm, tol, maxiter):
     """Right-preconditioned BiCGSTAB (van der Vorst 1992), ``x`` updated in place.
 
     Same convergence test, restarts and return values as :func:`pcg`.
@@ -154,7 +154,7 @@ def bicgstab(indptr, indices, data, b, x, kind, F, U, kl, ku, perm, tol, maxiter
             beta = (rho / rho_old) * (alpha / omega)
             for i in range(n):
                 p[i] = r[i] + beta * (p[i] - omega * v[i])
-            _prec(kind, dinv, F, U, kl, ku, perm, p, ph, y)
+            _prec(kind, dinv, F, U, ext, kl, ku, perm, p, ph, y)
             spmv(indptr, indices, data, ph, v)
             rv = _dot(rh, v)
             if rv == 0.0 or not math.isfinite(rv):
@@ -167,7 +167,7 @@ def bicgstab(indptr, indices, data, b, x, kind, F, U, kl, ku, perm, tol, maxiter
                 for i in range(n):
                     x[i] += alpha * ph[i]
                 break
-            _prec(kind, dinv, F, U, kl, ku, perm, s, sh, y)
+            _prec(kind, dinv, F, U, ext, kl, ku, perm, s, sh, y)
             spmv(indptr, indices, data, sh, t)
             tt = _dot(t, t)
             if tt == 0.0 or not math.isfinite(tt):

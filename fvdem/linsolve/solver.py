@@ -10,8 +10,8 @@ import scipy.sparse as sp
 from ..errors import ConvergenceError
 from . import kernels as K
 from .band import BandLU
-from .common import (_EMPTY2, _EMPTYI, DIRECT_BELOW, LOG, METHODS, REUSE, SolveInfo, _jacobi,
-                     _key, _scipy_krylov, relative_residual, sa_hierarchy)
+from .common import (_EMPTY2, _EMPTYI, _EMPTYI2, DIRECT_BELOW, LOG, METHODS, REUSE, SolveInfo,
+                     _jacobi, _key, _scipy_krylov, relative_residual, sa_hierarchy)
 
 
 class LinearSolver:
@@ -127,13 +127,13 @@ class LinearSolver:
                 if self._base is None:  # fresh factorisation: the exact solve
                     x = self.prec.solve(b)
                 pr = self.prec
-                kind, F, U, kl, ku, perm = pr.kind, pr.F, pr.U, pr.kl, pr.ku, pr.perm
+                kind, F, U, ext, kl, ku, perm = pr.kind, pr.F, pr.U, pr.ext, pr.kl, pr.ku, pr.perm
             else:
-                kind, F, U, kl, ku, perm = 0, _EMPTY2, _EMPTY2, 0, 0, _EMPTYI
+                kind, F, U, ext, kl, ku, perm = 0, _EMPTY2, _EMPTY2, _EMPTYI2, 0, 0, _EMPTYI
             sym = self.symmetric if m == "direct" else (m == "cg")
             fn = K.pcg if sym else K.bicgstab
-            status, its, res = fn(A.indptr, A.indices, A.data, b, x, kind, F, U, kl, ku, perm,
-                                  self.tol, self.maxiter)
+            status, its, res = fn(A.indptr, A.indices, A.data, b, x, kind, F, U, ext, kl, ku,
+                                  perm, self.tol, self.maxiter)
             return x, status, its, res
         if not np.all(np.isfinite(b)):
             return x, K.BREAKDOWN, 0, np.nan

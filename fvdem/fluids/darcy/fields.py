@@ -62,19 +62,35 @@ def build_fields(model, position, area, velocity) -> DarcyFields:
         depth, wall_x / wall_y: masks of faces where the grain normal velocity is zero).
     position : (N, 2) m.  area : (N,) m^2 (pi r^2).  velocity : (N, 2) m/s (0 if fixed).
     """
-    o, g = model.options, model.grid
     q = np.empty((area.shape[0], 3))
     q[:, 0] = area
     q[:, 1:] = area[:, None] * velocity
-    dep = model.dep.deposit_sums(position, q)
-    out = empty_fields(g)
+    arrays, fields = new_fields(model.grid)
+    fill_fields(model, model.dep.deposit_sums(position, q), arrays)
+    return fields
+
+
+def new_fields(grid) -> tuple[dict, DarcyFields]:
+    """Arrays for :func:`fill_fields` and the :class:`DarcyFields` that views them (the
+    face and source arrays flat), so that one set serves every gas step."""
+    arrays = empty_fields(grid)
+    flat = {k: (v.ravel() if k in ("cx", "cy", "source") else v) for k, v in arrays.items()}
+    return arrays, DarcyFields(**flat)
+
+
+def fill_fields(model, dep, arrays) -> None:
+    """Every field of the deposited node sums ``dep`` (nx+1, ny+1, 3) of grain area and
+    area times velocity (:meth:`Deposition.deposit_sums`), written into ``arrays`` (of
+    :func:`new_fields`) by one numba pass (:func:`.kernels.node_and_face_fields`)."""
+    o, g = model.options, model.grid
     node_and_face_fields(dep, model.dep.dual_area, o.rho_min, o.rho_max,
                          MAPPING_CODES[model.mapping], 2.0 * model.diameter / (3.0 * model.depth),
                          model.P0 * model.kappa0 / model.viscosity, model.P0, g.dx, g.dy,
-                         model.wall_x, model.wall_y, **out)
-    for k in ("cx", "cy", "source"):
-        out[k] = out[k].ravel()
-    return DarcyFields(**out)
+                         model.wall_x, model.wall_y, *[arrays[k] for k in _OUTPUTS])
+
+
+#: the output arguments of :func:`.kernels.node_and_face_fields`, in its order
+_OUTPUTS = ("rho_n", "u_n", "c_n", "phi_n", "cx", "cy", "phi_c", "ux", "uy", "source")
 
 
 def explicit_limit(A, phi_c, diag_pos=None) -> float:

@@ -39,7 +39,7 @@ from ...operators import FaceGradient, LaplacianAssembler
 from ..base import FluidModel
 from ..registry import register
 from . import checks
-from .fields import build_fields, explicit_limit
+from .fields import explicit_limit, fill_fields, new_fields
 from .kernels import node_force
 from .options import DarcyOptions, _get, physical_parameters, pressure_boundaries
 from .output import DarcyOutput
@@ -85,7 +85,8 @@ class DarcyModel(DarcyOutput, FluidModel):
         self.solver = LinearSolver(method, o.tol, 5000 if method == "cg" else 500, True, reuse,
                                    cycle=o.amg_cycle, **({"smooth": o.amg_smooth}
                                                          if method == "amg" else {}))
-        self.fields = None
+        self.fields = None  # DarcyFields, overwritten in place at every gas step
+        self._field_arrays = self._sums = self._grain_buf = None
         self.force_n = None
         self.last_info = None
         self._limit = math.inf
@@ -100,13 +101,28 @@ class DarcyModel(DarcyOutput, FluidModel):
     # -- fields ---------------------------------------------------------------
     def update_fields(self, particles):
         """Deposit the grains and rebuild coefficients and the Laplacian."""
-        vel = np.where(particles.fixed[:, None], 0.0, particles.velocity)
-        self._build(particles.position.copy(), vel, particles.area)
+        t0 = perf_counter()
+        n = particles.n
+        if self._grain_buf is None or self._grain_buf[0].shape[0] != n:
+            self._grain_buf = (np.empty((n, 2)), np.empty((n, 2)))
+        pos, vel = self._grain_buf
+        self._sums = self.dep.deposit_grains(particles, pos, vel, self._sums)
+        self._fields_from_sums(pos, vel, t0)
 
     def _build(self, position, velocity, area):
+        """:meth:`update_fields` of grains given as arrays (a restart's saved grains)."""
         t0 = perf_counter()
+        q = np.empty((area.shape[0], 3))
+        q[:, 0] = area
+        q[:, 1:] = area[:, None] * velocity
+        self._fields_from_sums(position.copy(), velocity.copy(), t0,
+                               self.dep.deposit_sums(position, q))
+
+    def _fields_from_sums(self, position, velocity, t0, sums=None):
         self._grains = (position, velocity)  # what the fields were built from (restarts)
-        self.fields = build_fields(self, position, area, velocity)
+        if self.fields is None:
+            self._field_arrays, self.fields = new_fields(self.grid)
+        fill_fields(self, self._sums if sums is None else sums, self._field_arrays)
         t1 = perf_counter()
         self.A, self.b = self.assembler.assemble(self.fields.cx, self.fields.cy)
         self._limit = None  # the explicit limit of these fields, computed when asked
@@ -205,8 +221,7 @@ class DarcyModel(DarcyOutput, FluidModel):
             self.update_fields(particles)
             self._update_force()
         t0 = perf_counter()
-        F = particles.area[:, None] * self.dep.interpolate_at(particles.position, self.force_n)
-        self._forces_sum = F.sum(axis=0)
+        F, self._forces_sum = self.dep.gather_area(particles, self.force_n)  # area x N/m^2
         self.timings["coupling"] += perf_counter() - t0
         return F
 

@@ -11,7 +11,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from ...errors import ConvergenceError
-from ..common import _EMPTY2
+from ..common import _EMPTY2, _EMPTYI2
 from . import kernels as K
 
 
@@ -39,9 +39,10 @@ class BandLU:
             self.F = np.empty((n, self.kl + 1))
             self.U = np.zeros((n, self.kl + 1))
             self._full = np.empty((n, 2 * self.kl + 1))
+            self.ext = np.empty((2, n), dtype=np.int64)  # envelope of L (band_transpose)
         else:
             self.F = np.empty((n, self.kl + self.ku + 1))
-            self.U = _EMPTY2
+            self.U, self.ext = _EMPTY2, _EMPTYI2
         self._y = np.empty(n)
         self.kind = 2 if self.symmetric else 1  # preconditioner code of fvdem.linsolve.kernels
 
@@ -59,7 +60,7 @@ class BandLU:
             self.F[:] = self._full[:, :self.kl + 1]
             bad = K.band_ldlt(self.F, self.kl, 1e-13)
             if bad < 0:
-                K.band_transpose(self.F, self.kl, self.U)
+                K.band_transpose(self.F, self.kl, self.U, self.ext)
         else:
             K.band_from_csr(A.indptr, A.indices, A.data, self.iperm, self.kl, self.F)
             bad = K.band_lu(self.F, self.kl, self.ku, 1e-13)
@@ -72,7 +73,7 @@ class BandLU:
         x = np.empty_like(b)
         b = np.ascontiguousarray(b, dtype=float)
         if self.symmetric:
-            K.ldlt_solve(self.F, self.U, self.kl, self.perm, b, x, self._y)
+            K.ldlt_solve(self.F, self.U, self.ext, self.kl, self.perm, b, x, self._y)
         else:
             K.band_solve(self.F, self.kl, self.ku, self.perm, b, x, self._y)
         return x

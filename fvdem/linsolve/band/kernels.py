@@ -100,7 +100,10 @@ def band_ldlt(F, kl, rel_pivot):
     ``F`` (n, kl + 1) holds the lower band ``F[i, j - i + kl] = A[i, j]``, j <= i; on
     return the strictly lower part holds L (unit diagonal) and the diagonal D.
     Right-looking, with the pivot column copied to a contiguous buffer so the trailing
-    update runs along rows (half the work of :func:`band_lu`). Returns -1, or the
+    update runs along rows (half the work of :func:`band_lu`); the update of column k
+    stops at its last nonzero entry (the envelope of a reverse Cuthill-McKee order is
+    about half the band on a square mesh; the skipped terms are exact zeros, so the bits
+    are those of the full band). Returns -1, or the
     first row whose pivot is not above ``rel_pivot`` times the largest diagonal entry.
     """
     n = F.shape[0]
@@ -118,6 +121,8 @@ def band_ldlt(F, kl, rel_pivot):
             i = k + 1 + t
             c[t] = F[i, k - i + kl]
             F[i, k - i + kl] = c[t] / dk
+        while m > 0 and c[m - 1] == 0.0:  # below the envelope of column k: nothing to do
+            m -= 1
         for t in range(m):
             f = c[t] / dk
             row = F[k + 1 + t, kl - t:kl + 1]  # A[i, k+1 .. i], i = k + 1 + t
@@ -127,27 +132,38 @@ def band_ldlt(F, kl, rel_pivot):
 
 
 @nb.njit(**JIT)
-def band_transpose(F, kl, U):
-    """The rows of L^T from the lower band of :func:`band_ldlt`: ``U[j, i - j] = L[i, j]``."""
+def band_transpose(F, kl, U, ext):
+    """The rows of L^T from the lower band of :func:`band_ldlt`: ``U[j, i - j] = L[i, j]``;
+    and the envelope of L in ``ext`` (2, n): ``ext[0, i]`` the first column of row i,
+    ``ext[1, j]`` the last row of column j with a nonzero entry (i, j where none)."""
     n = F.shape[0]
     for i in range(n):
+        ext[0, i] = i
+        ext[1, i] = i
+    for i in range(n):
         for j in range(max(0, i - kl), i):
-            U[j, i - j] = F[i, j - i + kl]
+            v = F[i, j - i + kl]
+            U[j, i - j] = v
+            if v != 0.0:
+                ext[0, i] = min(ext[0, i], j)
+                ext[1, j] = i
 
 
 @nb.njit(**JIT)
-def ldlt_solve(F, U, kl, perm, b, x, y):
-    """``x = A^-1 b`` with :func:`band_ldlt`'s factor ``F`` and its transpose rows ``U``.
+def ldlt_solve(F, U, ext, kl, perm, b, x, y):
+    """``x = A^-1 b`` with :func:`band_ldlt`'s factor ``F``, its transpose rows ``U`` and
+    envelope ``ext`` (:func:`band_transpose`).
 
-    Both triangular solves run as row updates (no serial sums): L y = b along the rows
-    of ``U``, L^T x = D^-1 y along the rows of ``F``.
+    Both triangular solves run as row updates (no serial sums) over the envelope only
+    (the terms outside it are exact zeros): L y = b along the rows of ``U``,
+    L^T x = D^-1 y along the rows of ``F``.
     """
     n = F.shape[0]
     for i in range(n):
         y[i] = b[perm[i]]
     for j in range(n):
         yj = y[j]
-        m = min(n - 1 - j, kl)
+        m = ext[1, j] - j
         row = U[j, 1:m + 1]
         seg = y[j + 1:j + 1 + m]
         for t in range(m):
@@ -156,7 +172,7 @@ def ldlt_solve(F, U, kl, perm, b, x, y):
         y[i] /= F[i, kl]
     for i in range(n - 1, -1, -1):
         xi = y[i]
-        j0 = max(0, i - kl)
+        j0 = ext[0, i]
         m = i - j0
         row = F[i, kl - m:kl]
         seg = y[j0:i]
