@@ -166,9 +166,9 @@ def test_auto_picks_the_direct_solver_below_the_crossover():
 @pytest.mark.parametrize("wrap", [(False, False), (True, False), (True, True)])
 def test_envelope_of_the_ldlt_factor_bounds_every_nonzero(wrap):
     """The L D L^T solve runs over the envelope of L only (issue 7): ``ext`` holds, per
-    row, the first column and, per column, the last row with a nonzero entry, nothing of
-    L lies outside it, it is narrower than the band on a square mesh, and the solve stays
-    exact against scipy on periodic patterns too (where the RCM envelope is ragged)."""
+    column, the last row with a nonzero entry and, per row, the first column reaching it;
+    nothing of L lies outside, it is narrower than the band on a square mesh, and the
+    solve stays exact against scipy on periodic patterns too (a ragged RCM envelope)."""
     from fvdem.operators import Stencil5
 
     n1 = 24
@@ -186,11 +186,12 @@ def test_envelope_of_the_ldlt_factor_bounds_every_nonzero(wrap):
     for i in range(n):
         for j in range(max(0, i - kl), i):
             L[i, j] = bl.F[i, j - i + kl]
-    for i in range(n):
-        nz = np.flatnonzero(L[i, :i])
-        assert bl.ext[0, i] == (nz[0] if nz.size else i)
-        nzc = np.flatnonzero(L[i + 1:, i])
-        assert bl.ext[1, i] == (i + 1 + nzc[-1] if nzc.size else i)
+    rows, cols = np.nonzero(L)
+    assert np.all(cols >= bl.ext[0, rows]) and np.all(rows <= bl.ext[1, cols])  # all inside
+    for j in range(n):  # each column ends on its last nonzero entry
+        nzc = np.flatnonzero(L[j + 1:, j])
+        assert bl.ext[1, j] == (j + 1 + nzc[-1] if nzc.size else j)
+    assert np.all(bl.ext[0] <= np.arange(n))
     width = np.arange(n) - bl.ext[0]
     if not any(wrap):
         assert width.mean() < 0.8 * kl  # the envelope saves work on a plain square mesh

@@ -38,8 +38,7 @@ class BandLU:
             self.kl = self.ku = max(self.kl, self.ku)
             self.F = np.empty((n, self.kl + 1))
             self.U = np.zeros((n, self.kl + 1))
-            self._full = np.empty((n, 2 * self.kl + 1))
-            self.ext = np.empty((2, n), dtype=np.int64)  # envelope of L (band_transpose)
+            self.ext = np.empty((2, n), dtype=np.int64)  # envelope of L (band_ldlt)
         else:
             self.F = np.empty((n, self.kl + self.ku + 1))
             self.U, self.ext = _EMPTY2, _EMPTYI2
@@ -56,9 +55,8 @@ class BandLU:
     def factor(self, A) -> None:
         """Factor the values of ``A`` (same pattern as at construction)."""
         if self.symmetric:
-            K.band_from_csr(A.indptr, A.indices, A.data, self.iperm, self.kl, self._full)
-            self.F[:] = self._full[:, :self.kl + 1]
-            bad = K.band_ldlt(self.F, self.kl, 1e-13)
+            K.band_from_csr(A.indptr, A.indices, A.data, self.iperm, self.kl, self.F)
+            bad = K.band_ldlt(self.F, self.kl, 1e-13, self.ext)
             if bad < 0:
                 K.band_transpose(self.F, self.kl, self.U, self.ext)
         else:

@@ -25,12 +25,16 @@ JIT = dict(cache=True, fastmath=False, error_model="numpy")
 
 @nb.njit(**JIT)
 def band_from_csr(indptr, indices, data, iperm, kl, F):
-    """Scatter a CSR matrix into band storage ``F`` (rows and columns renumbered by iperm)."""
+    """Scatter a CSR matrix into band storage ``F`` (rows and columns renumbered by iperm);
+    an ``F`` of kl + 1 columns receives the lower band only (:func:`band_ldlt`)."""
     F[:] = 0.0
+    lower = F.shape[1] == kl + 1
     for r in range(indptr.size - 1):
         rn = iperm[r]
         for k in range(indptr[r], indptr[r + 1]):
-            F[rn, iperm[indices[k]] - rn + kl] += data[k]
+            off = iperm[indices[k]] - rn + kl
+            if off <= kl or not lower:
+                F[rn, off] += data[k]
 
 
 @nb.njit(**JIT)
@@ -94,7 +98,7 @@ def band_solve(F, kl, ku, perm, b, x, y):
 
 
 @nb.njit(**JIT)
-def band_ldlt(F, kl, rel_pivot):
+def band_ldlt(F, kl, rel_pivot, ext):
     """``A = L D L^T`` of a symmetric positive definite band matrix, in place.
 
     ``F`` (n, kl + 1) holds the lower band ``F[i, j - i + kl] = A[i, j]``, j <= i; on
@@ -102,9 +106,12 @@ def band_ldlt(F, kl, rel_pivot):
     Right-looking, with the pivot column copied to a contiguous buffer so the trailing
     update runs along rows (half the work of :func:`band_lu`); the update of column k
     stops at its last nonzero entry (the envelope of a reverse Cuthill-McKee order is
-    about half the band on a square mesh; the skipped terms are exact zeros, so the bits
-    are those of the full band). Returns -1, or the
-    first row whose pivot is not above ``rel_pivot`` times the largest diagonal entry.
+    about two thirds of the band on a square mesh; the skipped terms are exact zeros, so
+    the bits are those of the full band). The envelope goes to ``ext`` (2, n):
+    ``ext[1, j]`` the last row of column j with a nonzero entry, ``ext[0, i]`` the first
+    column that reaches row i (i, j where none); every nonzero of L lies inside.
+    Returns -1, or the first row whose pivot is not above ``rel_pivot`` times the largest
+    diagonal entry.
     """
     n = F.shape[0]
     dmax = 0.0
@@ -123,30 +130,32 @@ def band_ldlt(F, kl, rel_pivot):
             F[i, k - i + kl] = c[t] / dk
         while m > 0 and c[m - 1] == 0.0:  # below the envelope of column k: nothing to do
             m -= 1
+        ext[1, k] = k + m
         for t in range(m):
             f = c[t] / dk
             row = F[k + 1 + t, kl - t:kl + 1]  # A[i, k+1 .. i], i = k + 1 + t
             for q in range(t + 1):
                 row[q] -= f * c[q]
+    done = 0  # rows up to here have their first column
+    for k in range(n):
+        while done < k:
+            done += 1
+            ext[0, done] = done
+        while done < ext[1, k]:
+            done += 1
+            ext[0, done] = k
+    ext[0, 0] = 0
     return -1
 
 
 @nb.njit(**JIT)
 def band_transpose(F, kl, U, ext):
-    """The rows of L^T from the lower band of :func:`band_ldlt`: ``U[j, i - j] = L[i, j]``;
-    and the envelope of L in ``ext`` (2, n): ``ext[0, i]`` the first column of row i,
-    ``ext[1, j]`` the last row of column j with a nonzero entry (i, j where none)."""
+    """The rows of L^T from the lower band of :func:`band_ldlt`: ``U[j, i - j] = L[i, j]``
+    inside the envelope ``ext`` (what :func:`ldlt_solve` reads)."""
     n = F.shape[0]
     for i in range(n):
-        ext[0, i] = i
-        ext[1, i] = i
-    for i in range(n):
-        for j in range(max(0, i - kl), i):
-            v = F[i, j - i + kl]
-            U[j, i - j] = v
-            if v != 0.0:
-                ext[0, i] = min(ext[0, i], j)
-                ext[1, j] = i
+        for j in range(ext[0, i], i):
+            U[j, i - j] = F[i, j - i + kl]
 
 
 @nb.njit(**JIT)
