@@ -198,14 +198,15 @@ class Simulation:
         check_steps(n, self.running)
         self._start()
         ce = self.case.time.check_every
-        for _ in range(int(n)):
-            check = (self.step_count + 1) % ce == 0
-            self._advance(check)
-            what = health(self) if check else None
-            if what is not None:
-                msg = blowup_message(self, what)
-                self.log.error(msg)
-                raise StabilityError(msg)
+        with self.engine.pinned():
+            for _ in range(int(n)):
+                check = (self.step_count + 1) % ce == 0
+                self._advance(check)
+                what = health(self) if check else None
+                if what is not None:
+                    msg = blowup_message(self, what)
+                    self.log.error(msg)
+                    raise StabilityError(msg)
         return self
 
     # -- the run -----------------------------------------------------------------
@@ -281,6 +282,10 @@ class Simulation:
         return self
 
     def _loop(self):
+        with self.engine.pinned():
+            self._steps()
+
+    def _steps(self):
         n_end, plan = self.n_end, None
         while self.step_count < n_end and self.stop_reason is None:
             if self._interrupt:  # a signal: checkpoint this step, raise Interrupted

@@ -153,3 +153,36 @@ def test_banner_says_when_the_dem_steps_on_one_thread(case_dir, capsys):
     out = capsys.readouterr().out  # the same advice as the refusal of a plain run
     assert ("outputs   this case holds an earlier run's outputs, so a plain `fvdem run` is "
             "refused: that run already reached") in out
+
+
+def test_small_systems_hold_one_thread_for_the_loop_and_give_the_threads_back(make_case):
+    """Below PARALLEL_MIN the drivers' loops pin numba at one thread once (not twice per
+    step); callbacks inside see one thread, the caller's count comes back afterwards, and
+    the steps give the bits of the unpinned engine.step."""
+    import numba
+    import numpy as np
+
+    from fvdem.activities.schedules import IterationInterval
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one numba thread: nothing to pin")
+    old = numba.get_num_threads()
+    numba.set_num_threads(2)
+    try:
+        case = make_case("box", {"time.end": 0.002})
+        sim = fvdem.Simulation(case, write=False)
+        assert sim.engine.serial
+        seen = []
+        sim.add_callback("threads", lambda s: seen.append(numba.get_num_threads()),
+                         IterationInterval(5))
+        sim.run()
+        # step 0 is called before the loop; every later call inside it
+        assert len(seen) > 2 and set(seen[1:]) == {1} and numba.get_num_threads() == 2
+        ref = fvdem.Simulation(make_case("box", {"time.end": 0.002}, name="ref"), write=False)
+        ref._start()
+        for _ in range(sim.step_count):  # engine.step alone: switched per step
+            ref._advance(False)
+            assert numba.get_num_threads() == 2
+        np.testing.assert_array_equal(ref.particles.position, sim.particles.position)
+    finally:
+        numba.set_num_threads(old)

@@ -29,6 +29,7 @@ kernels they ran before.
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numba
@@ -63,6 +64,7 @@ class DEMEngine:
         self.p = particles
         # below this many grains a step is shorter than the cost of waking threads
         self.serial = particles.n < PARALLEL_MIN
+        self._pinned = False  # inside pinned(): numba already at one thread
         self.edge_correction = bool(edge_correction)
         self.dt_edge = 0.0
         self.bounds = np.asarray(bounds, dtype=np.float64)
@@ -213,13 +215,31 @@ class DEMEngine:
         self._valid = False
         self.compute_forces(want_stats=True)
 
+    @contextlib.contextmanager
+    def pinned(self):
+        """Hold numba at one thread while a small system takes many steps (the drivers'
+        loops): :meth:`step` then skips switching the thread count twice per step
+        (~5 us, a tenth of a step of 1300 grains). A no-op for large systems."""
+        nt = numba.get_num_threads()
+        if not self.serial or nt == 1 or self._pinned:
+            yield
+            return
+        numba.set_num_threads(1)
+        self._pinned = True
+        try:
+            yield
+        finally:
+            self._pinned = False
+            numba.set_num_threads(nt)
+
     def step(self, dt, want_stats=False):
         """Advance one DEM step of ``dt`` s (the same ``dt`` every step).
 
         Returns the indices of grains that crossed a reinsertion side (possibly empty).
-        Small systems run on one thread: the kernels give the same bits either way.
+        Small systems run on one thread (inside :meth:`pinned`, or switched here for the
+        step): the kernels give the same bits either way.
         """
-        if self.serial:
+        if self.serial and not self._pinned:
             nt = numba.get_num_threads()
             if nt > 1:
                 numba.set_num_threads(1)
