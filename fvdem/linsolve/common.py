@@ -13,7 +13,7 @@ import scipy.sparse.linalg as spla
 
 METHODS = ("auto", "direct", "amg", "cg", "bicgstab", "gmres")
 REUSE = ("never", "always", "adaptive")
-DIRECT_BELOW = 12000  # unknowns: band factorisation below, AMG above (benchmarks/darcy.py part 5)
+DIRECT_BELOW = 25000  # unknowns: band factorisation below, AMG above (benchmarks/darcy.py part 5)
 LOG = logging.getLogger("fvdem.linsolve")
 _EMPTY2 = np.zeros((0, 0))
 _EMPTYI = np.zeros(0, dtype=np.int64)
