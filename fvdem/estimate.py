@@ -14,6 +14,10 @@ The first stretch of a run is not always typical: grains falling through empty s
 cost a third of a settled bed per step. So, with gravity, the free grains are also
 packed into a bed at rest whose every grain has the contacts of a dense bed (_pack)
 and stepped, and the dearer state counts (estimate_run).
+Numba's compilations are left out (a :class:`_CompileClock` counts them): the check
+compiles into the cache that the run it estimates then loads, so on a fresh install the
+first check would otherwise count ~15 s of compiling that the run never pays; a stretch
+during which something compiled is measured again.
 The estimate is checked against full runs of every ready case by
 benchmarks/estimate.py (docs/performance.md, "Run-time estimate").
 """
@@ -26,6 +30,7 @@ from dataclasses import dataclass
 from time import perf_counter
 
 import numpy as np
+from numba.core import event as nb_event
 
 DEM_NS = 60.0  # ns per particle-step on one core (benchmarks/dem.py)
 GAS_US_PER_CELL = {"darcy": 2.0, "simple": 15.0}  # per gas step, large meshes (benchmarks)
@@ -119,6 +124,45 @@ def _modelled(case, n, ncells):
     return Estimate(1.0 + dem + gas + out, dem, gas, out, "modelled", 1.0, steps, gas_steps)
 
 
+class _CompileClock(nb_event.Listener):
+    """Seconds numba spends compiling (outermost ``numba:compile`` events), while
+    installed (``with clock:``)."""
+
+    def __init__(self):
+        super().__init__()
+        self.total, self._depth, self._t0 = 0.0, 0, 0.0
+
+    def on_start(self, event):
+        if self._depth == 0:
+            self._t0 = perf_counter()
+        self._depth += 1
+
+    def on_end(self, event):
+        self._depth -= 1
+        if self._depth == 0:
+            self.total += perf_counter() - self._t0
+
+    def __enter__(self):
+        nb_event.register("numba:compile", self)
+        return self
+
+    def __exit__(self, *exc):
+        nb_event.unregister("numba:compile", self)
+
+
+def _measure_warm(sim, every, left, budget, clock, tries=3):
+    """:func:`_measure`, again while numba compiled something during the stretch (a
+    kernel first used there); the step counts of all stretches."""
+    done = gas_done = 0
+    for _ in range(tries):
+        c0 = clock.total
+        dem_per, gas_per, d, g = _measure(sim, every, max(left - done, 1), budget)
+        done, gas_done = done + d, gas_done + g
+        if clock.total == c0 or done >= left:
+            break
+    return dem_per, gas_per, done, gas_done
+
+
 def _measure(sim, every, left, budget):
     """Step whole gas intervals for ~budget s: (DEM s per step, gas s per gas step,
     DEM steps, gas steps)."""
@@ -198,21 +242,26 @@ def estimate_run(case, budget=2.0) -> Estimate:
     from .simulation import Simulation
 
     steps, every, gas_steps = _counts(case)
-    t_start = perf_counter()
-    sim = Simulation(case, write=False)
-    sim.step(1)  # numba kernels and the first neighbour list (not typical)
-    # the process's age already holds the time since t_start (it is measured now)
-    startup = max(_since_process_start(), perf_counter() - t_start)
-    written = _measure_output(sim)
-    dem_per, gas_per, done, gas_done = _measure(sim, every, steps - 1, budget / 2)
-    try:
-        if done < steps - 1 and _pack(sim, case):
-            sim.step(every)  # the bed forms its contacts
-            dem2, gas2, done2, gas_done2 = _measure(sim, every, steps, budget / 2)
-            dem_per, gas_per = max(dem_per, dem2), max(gas_per, gas2)
-            done, gas_done = done + done2, gas_done + gas_done2
-    except FvdemError:  # a packed bed the case's contacts cannot hold: keep the start
-        pass
+    with _CompileClock() as clock:
+        t_start = perf_counter()
+        sim = Simulation(case, write=False)
+        sim.step(1)  # numba kernels and the first neighbour list (not typical)
+        # the process's age already holds the time since t_start (it is measured now);
+        # what numba compiled is cached for the run, which only loads it
+        startup = max(_since_process_start(), perf_counter() - t_start)
+        startup = max(startup - clock.total, perf_counter() - t_start - clock.total, 0.0)
+        written = _measure_output(sim)
+        dem_per, gas_per, done, gas_done = _measure_warm(sim, every, steps - 1, budget / 2,
+                                                         clock)
+        try:
+            if done < steps - 1 and _pack(sim, case):
+                sim.step(every)  # the bed forms its contacts
+                dem2, gas2, done2, gas_done2 = _measure_warm(sim, every, steps, budget / 2,
+                                                             clock)
+                dem_per, gas_per = max(dem_per, dem2), max(gas_per, gas2)
+                done, gas_done = done + done2, gas_done + gas_done2
+        except FvdemError:  # a packed bed the case's contacts cannot hold: keep the start
+            pass
     dem = dem_per * steps
     gas = gas_per * gas_steps
     out = _output_s(case, n, ncells, written)

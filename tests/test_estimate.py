@@ -52,3 +52,38 @@ def test_a_case_with_stop_conditions_is_estimated_as_an_upper_bound(make_case):
                                      name="plain"),
                            budget=0.02)
     assert len(plain) == 1
+
+
+def test_numba_compilation_is_left_out_of_the_estimate(make_case, monkeypatch):
+    """The check compiles into the cache the run loads, so compiling is not the run's
+    cost: the clock counts a fresh kernel's compile time, and an estimate whose first
+    step and measured stretch compile (here: made to look so) leaves it out."""
+    import time
+
+    import numba
+
+    from fvdem import estimate as est
+
+    with est._CompileClock() as clock:
+        numba.njit(lambda x: x + 1)(1.0)  # a new function: compiled now
+    assert clock.total > 0.0
+    done = clock.total
+    numba.njit(lambda x: x * 3)(1.0)  # the clock is uninstalled
+    assert clock.total == done
+
+    case = make_case("box", {"time.end": 0.05})
+    base = estimate_run(case, budget=0.2)
+    real_step = fvdem.Simulation.step
+
+    def slow_compiling_step(self, n=1):  # "compiles" 1 s in its first two calls: the
+        calls = getattr(self, "_calls", 0)  # first step and the first measured stretch
+        self._calls = calls + 1
+        if calls < 2:
+            est.nb_event.start_event("numba:compile")
+            time.sleep(1.0)
+            est.nb_event.end_event("numba:compile")
+        return real_step(self, n)
+
+    monkeypatch.setattr(fvdem.Simulation, "step", slow_compiling_step)
+    e = estimate_run(case, budget=0.2)
+    assert e.total_s < base.total_s + 0.5  # the 2 s of compiling are not in it
