@@ -3,8 +3,9 @@
 Each ready coupled case runs to the time of the issue's table with its gas model and
 with ``fluid.model = "none"`` in the same process, alternately (so that load from
 other work on a shared machine hits both alike), ``--repeat`` times each; the best
-run of each is reported. One untimed DEM step before the clock starts loads the
-numba kernels. Where the model keeps ``timings`` (docs/performance.md) the gas time is split
+run of each is reported. One untimed DEM step (and blow-up check) before the clock
+starts loads the numba kernels: with an empty numba cache nothing compiles in the
+timed part. Where the model keeps ``timings`` (docs/performance.md) the gas time is split
 into deposition, assembly, solve and coupling. The ratio is given from wall times and
 from the main thread's CPU times (the cases step on one thread): on a machine shared with
 other work the CPU-time ratio is the steadier figure.
@@ -50,6 +51,7 @@ def one_run(cdir, end, model=None):
     sim = fvdem.Simulation(case, write=False)
     n_steps = int(round(case.time.end / case.time.dt))
     sim.step(1)  # numba kernels, first neighbour list (untimed)
+    sim.engine.health(1.0)  # and the blow-up check's kernel, first used at step check_every
     t_before = dict(getattr(sim.fluid, "timings", {}) or {})
     t0, c0 = time.perf_counter(), time.thread_time()
     sim.step(n_steps - 1)

@@ -27,6 +27,22 @@ __all__ = ["default_field", "draw", "snapshot"]
 PREFERRED = ("pressure", "void_fraction", "solid_fraction", "gas_velocity")
 
 
+def _tau_note(case_dir, times) -> str:
+    """For a ``units = "darcy"`` case: the outputs' times in tau and that ``--time`` is in
+    seconds (the case's own values are in tau); else ""."""
+    try:
+        from .case import load_case
+        from .estimate import _darcy_tau
+        tau = _darcy_tau(load_case(case_dir))
+    except Exception:  # noqa: BLE001  (only a hint in a warning)
+        return ""
+    if not tau:
+        return ""
+    return (f". This case is in darcy units: its outputs run from {float(times[0]) / tau:.6g} "
+            f"to {float(times[-1]) / tau:.6g} tau, and --time is in seconds "
+            f"(1 tau = {tau:.6g} s)")
+
+
 def default_field(fields: dict) -> str | None:
     """The field a snapshot shows when none is asked for: pressure if written."""
     cells = [k for k, v in fields.items() if v.ndim >= 2]
@@ -128,7 +144,8 @@ def snapshot(case_dir, time=None, field=None, out=None, dpi=130) -> Path:
             from .errors import FvdemWarning
             warnings.warn(f"{r.path}: no output near t = {time:g} s (outputs from "
                           f"{float(r.times[0]):.6g} to {float(r.times[-1]):.6g} s); drawing "
-                          f"the nearest, t = {t:.6g} s", FvdemWarning, stacklevel=2)
+                          f"the nearest, t = {t:.6g} s{_tau_note(case_dir, r.times)}",
+                          FvdemWarning, stacklevel=2)
     part = r.particles(k)
     grid = r.grid
     gas = r.fluid(k) if grid is not None else {}

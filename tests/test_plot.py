@@ -187,3 +187,14 @@ def test_a_read_only_case_tells_plot_to_run_again_not_to_resume(bed, monkeypatch
     assert main(["plot", str(bed.case.path)]) == 3
     err = capsys.readouterr().err
     assert "then run the command again" in err and "--resume" not in err, err
+
+
+def test_snapshot_of_a_darcy_units_case_says_the_outputs_in_tau(make_case):
+    """``--time`` is in seconds; in a darcy-units case (times in tau everywhere else) the
+    warning for a time outside the outputs says so and gives them in tau."""
+    case = make_case("darcy-layer", {"time.end": 0.5, "output.interval": 0.25})
+    fvdem.Simulation(case).run()
+    with pytest.warns(fvdem.errors.FvdemWarning,
+                      match=r"darcy units: its outputs run from 0 to 0\.5 tau, and --time "
+                            r"is in seconds \(1 tau = "):
+        snapshot(case.path, time=10.0)
