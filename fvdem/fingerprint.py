@@ -27,7 +27,11 @@ Left out, because a resumed run continues the same computation without them:
   the derived keys above).
 
 :func:`fingerprint_changes` names each key that differs, with both values and the
-unit. docs/reliability.md lists the same rules.
+unit. It compares the linear solver a gas model uses, not the size threshold of
+``solver = "auto"`` (``fluid.darcy.direct_below``, ``fluid.simple.direct_below``): a new
+default threshold (12000 -> 25000 Darcy cells, 2026-12-15) changes nothing on a mesh
+whose solver stays the same, and it would otherwise refuse every older checkpoint.
+docs/reliability.md lists the same rules.
 """
 
 from __future__ import annotations
@@ -108,6 +112,24 @@ def _units() -> dict[str, str]:
     return units
 
 
+#: the gas models' solver keys whose ``"auto"`` the ``direct_below`` threshold resolves
+_AUTO_SOLVERS = {"darcy": "solver", "simple": "pressure_solver"}
+
+
+def _solvers_resolved(fp: dict) -> dict:
+    """``fp`` with each ``solver = "auto"`` replaced by the method it picks on the
+    case's mesh ("direct" below ``direct_below`` cells, else "amg") and the
+    ``direct_below`` keys dropped: what the run computes with."""
+    fp = dict(fp)
+    cells = fp.get("fluid.cells")
+    for model, key in _AUTO_SOLVERS.items():
+        below = fp.pop(f"fluid.{model}.direct_below", None)
+        name = f"fluid.{model}.{key}"
+        if below is not None and fp.get(name) == "auto" and cells:
+            fp[name] = "direct" if int(np.prod(cells)) < below else "amg"
+    return fp
+
+
 def fingerprint_changes(old: dict, new: dict) -> list[str]:
     """One line per key whose value differs between two fingerprints.
 
@@ -123,9 +145,10 @@ def fingerprint_changes(old: dict, new: dict) -> list[str]:
     list of str
         ``"domain.gravity: [0.0, -9.81] -> [0.0, 9.81] m/s^2"``, sorted by key; a key
         present on one side only shows ``(absent)`` on the other. Empty when the
-        physics is the same (values compared exactly, as JSON reads them back).
+        physics is the same (values compared exactly, as JSON reads them back; the
+        gas solvers as resolved on the mesh, :func:`_solvers_resolved`).
     """
-    old, new = as_json(old or {}), as_json(new or {})
+    old, new = (_solvers_resolved(as_json(f or {})) for f in (old, new))
     changed = sorted(k for k in set(old) | set(new) if old.get(k, _ABSENT) != new.get(k, _ABSENT))
     units = _units() if changed else {}
     def text(v):

@@ -256,6 +256,24 @@ def test_fingerprint_ignores_what_does_not_change_the_physics(make_case, overrid
     assert fingerprint_changes(base, other) == []
 
 
+@pytest.mark.parametrize("cells, lines", [
+    ([30, 30], []),  # direct before and after: the same computation
+    ([120, 150], ["fluid.darcy.solver: 'amg' -> 'direct'"]),  # 18000 cells: AMG -> direct
+    ([200, 200], []),  # amg before and after
+])
+def test_fingerprint_compares_the_gas_solver_not_its_auto_threshold(make_case, cells, lines):
+    """A checkpoint written when ``direct_below`` defaulted to 12000 resumes under the
+    default of 25000 where the mesh keeps its solver, and is refused where it changes."""
+    from fvdem.case import fingerprint_changes, physics_fingerprint
+    now = physics_fingerprint(make_case("darcy-layer", {"fluid.cells": cells}))
+    assert now["fluid.darcy.direct_below"] == 25000 and now["fluid.darcy.solver"] == "auto"
+    then = {**now, "fluid.darcy.direct_below": 12000}
+    assert fingerprint_changes(then, now) == lines
+    chosen = {**now, "fluid.darcy.solver": "direct"}  # named outright: compared as named
+    assert fingerprint_changes(now, chosen) == ([] if cells[0] * cells[1] < 25000 else
+                                                ["fluid.darcy.solver: 'amg' -> 'direct'"])
+
+
 @pytest.mark.parametrize("base, overrides, lines", [
     ("box", {"domain.gravity": [0.0, 9.81]},
      ["domain.gravity: [0.0, -9.81] -> [0.0, 9.81] m/s^2"]),

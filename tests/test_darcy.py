@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import fvdem
 from fvdem.coupling.mapping import void_fraction_3d
 from fvdem.errors import StabilityError
 from fvdem.fluids.darcy import DarcyModel
@@ -351,3 +352,17 @@ def test_reinserted_grain_feels_the_gas_at_its_new_place_at_once():
     assert np.abs(want).max() > 0
     np.testing.assert_allclose(p.fluid_force[i], want, rtol=1e-12)
     assert m.diagnostics()["gas_force_y"] == pytest.approx(p.fluid_force[:, 1].sum(), rel=1e-12)
+
+
+def test_public_gas_outputs_are_snapshots_not_the_reused_buffers(make_case):
+    """The fields are rewritten in place every gas step (issue 7); what the model hands
+    out (void_fraction, cell_data()) keeps the values of the step it was taken at."""
+    sim = fvdem.Simulation(make_case("darcy-layer", {"time.end": 1.0}), write=False)
+    sim.step(10)
+    phi0, cd0 = sim.fluid.void_fraction, sim.fluid.cell_data()
+    kept = {k: v.copy() for k, v in cd0.items()}
+    sim.step(200)  # 20 gas steps: the layer has moved
+    assert not np.array_equal(sim.fluid.void_fraction, phi0)
+    assert np.array_equal(phi0, kept["void_fraction"])
+    for k, v in kept.items():
+        np.testing.assert_array_equal(cd0[k], v, err_msg=k)

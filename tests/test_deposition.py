@@ -79,17 +79,18 @@ def test_one_pass_grain_deposition_and_force_gather_are_the_numpy_paths(periodic
                     fixed=rng.random(n) < 0.2)
     dep = Deposition(G, periodic)
     pos_out, vel_out = np.empty((n, 2)), np.empty((n, 2))
-    sums = dep.deposit_grains(p, pos_out, vel_out)
+    sums = dep.deposit_grains(p.position, p.velocity, p.fixed, p.area, pos_out, vel_out)
     vel = np.where(p.fixed[:, None], 0.0, p.velocity)
     q = np.c_[p.area, p.area[:, None] * vel]
     np.testing.assert_array_equal(sums, dep.deposit_sums(p.position, q))
     np.testing.assert_array_equal(pos_out, p.position)
     np.testing.assert_array_equal(vel_out, vel)
     assert np.all(vel_out[p.fixed] == 0.0) and np.any(vel_out[~p.fixed] != 0.0)
-    again = dep.deposit_grains(p, pos_out, vel_out, out=sums)  # reused buffer: zeroed first
+    again = dep.deposit_grains(p.position, p.velocity, p.fixed, p.area, pos_out, vel_out,
+                               out=sums)  # a reused buffer: zeroed first
     np.testing.assert_array_equal(again, dep.deposit_sums(p.position, q))
     f = rng.standard_normal(G.node_shape + (2,))
-    F, total = dep.gather_area(p, f)
+    F, total = dep.gather_area(p.position, p.area, f)
     ref = p.area[:, None] * dep.interpolate_at(p.position, f)
     np.testing.assert_array_equal(F, ref)
     np.testing.assert_array_equal(total, ref.sum(axis=0))

@@ -174,10 +174,14 @@ def test_local_cluster_has_one_thread_and_one_numba_thread_per_worker():
         _one_numba_thread(1)
         return numba.get_num_threads(), numba.config.NUMBA_NUM_THREADS
 
+    before = os.environ.get("NUMBA_NUM_THREADS")
     with _client(None, 2, 5) as client:
         assert sorted(client.nthreads().values()) == [1, 1]
         assert set(client.run(lambda: os.environ["NUMBA_NUM_THREADS"]).values()) == {"1"}
         assert client.submit(threads, pure=False).result() == (1, 1)
+        # while the cluster runs, this process's numba sees its own environment (a kernel
+        # first compiled here, e.g. resuming a finished run, failed on the workers' "1")
+        assert os.environ.get("NUMBA_NUM_THREADS") == before
 
 
 def test_a_sweep_from_the_command_line_compiles_in_its_workers(case_dir, tmp_path):

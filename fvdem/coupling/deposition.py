@@ -136,31 +136,32 @@ class Deposition:
         halo_scatter(pos, q2, *rest, out)
         return self.fill_periodic(out.reshape(self.grid.node_shape + (q2.shape[1],)))
 
-    def deposit_grains(self, particles, pos_out, vel_out, out=None) -> np.ndarray:
-        """:meth:`deposit_sums` of the grains' area ``pi r^2`` and area times velocity
-        (zero for fixed grains), (nx+1, ny+1, 3), in one pass
+    def deposit_grains(self, position, velocity, fixed, area, pos_out, vel_out,
+                       out=None) -> np.ndarray:
+        """:meth:`deposit_sums` of the grains' ``area`` (N,) and area times velocity (zero
+        for ``fixed`` grains), (nx+1, ny+1, 3), in one pass
         (:func:`fvdem.coupling.kernels.halo_scatter_grains`). The positions and velocities
         deposited are copied into ``pos_out`` / ``vel_out`` (N, 2); ``out`` (nn, 3) is
         reused when given."""
         nn = (self.grid.nx + 1) * (self.grid.ny + 1)
         out = np.empty((nn, 3)) if out is None or out.size != 3 * nn else out.reshape(nn, 3)
-        pos, *rest = self._args(particles.position)
-        halo_scatter_grains(pos, np.ascontiguousarray(particles.velocity, dtype=float),
-                            particles.fixed, np.ascontiguousarray(particles.radius, dtype=float),
-                            *rest, pos_out, vel_out, out)
+        pos, *rest = self._args(position)
+        halo_scatter_grains(pos, np.ascontiguousarray(velocity, dtype=float),
+                            np.ascontiguousarray(fixed, dtype=bool),
+                            np.ascontiguousarray(area, dtype=float), *rest, pos_out, vel_out,
+                            out)
         return self.fill_periodic(out.reshape(self.grid.node_shape + (3,)))
 
-    def gather_area(self, particles, f) -> tuple[np.ndarray, np.ndarray]:
-        """``F = particles.area[:, None] * interpolate_at(particles.position, f)`` and
-        ``F.sum(axis=0)`` (the same bits) in one pass
-        (:func:`fvdem.coupling.kernels.halo_gather_area`): a force per unit grain area on
-        the nodes, (nx+1, ny+1, k), to the grains' forces (N, k) and their total (k,)."""
+    def gather_area(self, position, area, f) -> tuple[np.ndarray, np.ndarray]:
+        """``F = area[:, None] * interpolate_at(position, f)`` and ``F.sum(axis=0)`` (the
+        same bits) in one pass (:func:`fvdem.coupling.kernels.halo_gather_area`): a force
+        per unit grain area on the nodes, (nx+1, ny+1, k), to the forces of grains of
+        ``area`` (N,) at ``position`` (N, 2): (N, k), and their total (k,)."""
         nn = (self.grid.nx + 1) * (self.grid.ny + 1)
         f2 = np.ascontiguousarray(f.reshape(nn, int(np.prod(f.shape[2:]))))
-        pos, *rest = self._args(particles.position)
+        pos, *rest = self._args(position)
         out, total = np.empty((pos.shape[0], f2.shape[1])), np.empty(f2.shape[1])
-        halo_gather_area(pos, f2, np.ascontiguousarray(particles.radius, dtype=float), *rest,
-                         out, total)
+        halo_gather_area(pos, f2, np.ascontiguousarray(area, dtype=float), *rest, out, total)
         return out.reshape((pos.shape[0],) + f.shape[2:]), total.reshape(f.shape[2:])
 
     def deposit_at(self, position, q) -> np.ndarray:

@@ -178,15 +178,15 @@ def halo_scatter(pos, q, x0, y0, dx, dy, nx, ny, perx, pery, out):
 
 
 @numba.njit(cache=True)
-def halo_scatter_grains(pos, vel, fixed, radius, x0, y0, dx, dy, nx, ny, perx, pery,
+def halo_scatter_grains(pos, vel, fixed, area, x0, y0, dx, dy, nx, ny, perx, pery,
                         pos_out, vel_out, out):
     """:func:`halo_scatter` of ``q = (A, A u_x, A u_y)`` straight from the grain arrays.
 
-    ``A = pi r^2`` (as :attr:`ParticleSet.area`), ``u`` the velocity, zero for
-    ``fixed`` grains; ``out`` (nn, 3) is zeroed and filled; the positions and the
-    velocities used are copied into ``pos_out`` / ``vel_out`` (N, 2). The same
-    arithmetic as building ``q`` with numpy and calling :func:`halo_scatter` (same
-    bits), in one pass and without temporaries (the Darcy gas step, issue 7).
+    ``A`` the grain areas (N,), ``u`` the velocity, zero for ``fixed`` grains; ``out``
+    (nn, 3) is zeroed and filled; the positions and the velocities used are copied into
+    ``pos_out`` / ``vel_out`` (N, 2). The same arithmetic as building ``q`` with numpy
+    and calling :func:`halo_scatter` (same bits), in one pass and without temporaries
+    (the Darcy gas step, issue 7).
     """
     out[:] = 0.0
     for p in range(pos.shape[0]):
@@ -194,8 +194,7 @@ def halo_scatter_grains(pos, vel, fixed, radius, x0, y0, dx, dy, nx, ny, perx, p
         pos_out[p, 0], pos_out[p, 1] = x, y
         ux, uy = (0.0, 0.0) if fixed[p] else (vel[p, 0], vel[p, 1])
         vel_out[p, 0], vel_out[p, 1] = ux, uy
-        r = radius[p]
-        a = math.pi * (r * r)
+        a = area[p]
         n00, n10, n01, n11, w00, w10, w01, w11 = _halo_nodes(x, y, x0, y0, dx, dy, nx, ny,
                                                              perx, pery)
         for k in range(3):
@@ -207,17 +206,16 @@ def halo_scatter_grains(pos, vel, fixed, radius, x0, y0, dx, dy, nx, ny, perx, p
 
 
 @numba.njit(cache=True)
-def halo_gather_area(pos, f, radius, x0, y0, dx, dy, nx, ny, perx, pery, out, total):
-    """``pi r^2`` times the node field ``f`` (nn, k) at every grain: ``out`` (N, k) (the
-    grain force of a force per unit area; the arithmetic of :func:`halo_gather` times
-    ``ParticleSet.area``), and the sum over the grains in index order into ``total``
-    (k,), zeroed here (the bits of numpy's ``out.sum(axis=0)``)."""
+def halo_gather_area(pos, f, area, x0, y0, dx, dy, nx, ny, perx, pery, out, total):
+    """``area`` (N,) times the node field ``f`` (nn, k) at every grain: ``out`` (N, k)
+    (the grain force of a force per unit area; the arithmetic of ``area[:, None] *``
+    :func:`halo_gather`), and the sum over the grains in index order into ``total`` (k,),
+    zeroed here (the bits of numpy's ``out.sum(axis=0)``)."""
     total[:] = 0.0
     for p in range(pos.shape[0]):
         n00, n10, n01, n11, w00, w10, w01, w11 = _halo_nodes(pos[p, 0], pos[p, 1], x0, y0,
                                                              dx, dy, nx, ny, perx, pery)
-        r = radius[p]
-        a = math.pi * (r * r)
+        a = area[p]
         for k in range(f.shape[1]):
             v = a * (w00 * f[n00, k] + w10 * f[n10, k] + w01 * f[n01, k] + w11 * f[n11, k])
             out[p, k] = v

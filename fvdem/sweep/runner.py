@@ -38,20 +38,28 @@ def _worker_environment():
     later compilation (a cold cache) would fail on the changed ``NUMBA_NUM_THREADS``;
     distributed applies ``distributed.nanny.pre-spawn-environ`` before spawning, by
     writing it into this process's ``os.environ``, which is restored here so that this
-    process's own numba sees no change either.
+    process's own numba sees no change either: as soon as the workers are spawned (the
+    caller calls the ``restore`` it is given) and at the end. A kernel first compiled in
+    this process while the cluster runs (post-processing a finished run) failed with
+    "Cannot set NUMBA_NUM_THREADS to a different value once the threads have been
+    launched".
     """
     import dask
     saved = {k: os.environ.get(k) for k in WORKER_ENV}
-    pre = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
-    try:
-        with dask.config.set({"distributed.nanny.pre-spawn-environ": {**pre, **WORKER_ENV}}):
-            yield
-    finally:
+
+    def restore():
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
+
+    pre = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    try:
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": {**pre, **WORKER_ENV}}):
+            yield restore
+    finally:
+        restore()
 
 
 @contextlib.contextmanager
@@ -60,11 +68,12 @@ def _client(scheduler, workers, n_runs):
     from distributed import Client, LocalCluster
     if scheduler is None:
         n = int(workers) if workers else max(1, min(os.cpu_count() or 1, n_runs))
-        with _worker_environment(), \
+        with _worker_environment() as restore, \
                 LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                              dashboard_address=":0", env=dict(WORKER_ENV)) as cluster, \
                 Client(cluster) as client:
-            yield client
+            restore()  # the workers are spawned: this process's numba sees its own value
+            yield client  # while it works beside them (a kernel compiled here, a resume)
         return
     if isinstance(scheduler, Client):
         yield scheduler

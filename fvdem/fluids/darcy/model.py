@@ -85,7 +85,10 @@ class DarcyModel(DarcyOutput, FluidModel):
         self.solver = LinearSolver(method, o.tol, 5000 if method == "cg" else 500, True, reuse,
                                    cycle=o.amg_cycle, **({"smooth": o.amg_smooth}
                                                          if method == "amg" else {}))
-        self.fields = None  # DarcyFields, overwritten in place at every gas step
+        # DarcyFields of the last gas step, rewritten in place at the next one (keep a
+        # copy to compare steps; the public outputs, void_fraction, cell_data(), are new
+        # arrays)
+        self.fields = None
         self._field_arrays = self._sums = self._grain_buf = None
         self.force_n = None
         self.last_info = None
@@ -101,28 +104,27 @@ class DarcyModel(DarcyOutput, FluidModel):
     # -- fields ---------------------------------------------------------------
     def update_fields(self, particles):
         """Deposit the grains and rebuild coefficients and the Laplacian."""
+        self._build(particles.position, particles.velocity, particles.area, particles.fixed)
+
+    def _build(self, position, velocity, area, fixed=None):
+        """:meth:`update_fields` of grains given as arrays (also a restart's saved grains,
+        whose velocities are zero for fixed grains already): one deposition kernel
+        (:meth:`Deposition.deposit_grains`) into buffers reused every gas step."""
         t0 = perf_counter()
-        n = particles.n
+        n = position.shape[0]
         if self._grain_buf is None or self._grain_buf[0].shape[0] != n:
             self._grain_buf = (np.empty((n, 2)), np.empty((n, 2)))
         pos, vel = self._grain_buf
-        self._sums = self.dep.deposit_grains(particles, pos, vel, self._sums)
+        fixed = np.zeros(n, dtype=bool) if fixed is None else fixed
+        self._sums = self.dep.deposit_grains(position, velocity, fixed, area, pos, vel,
+                                             self._sums)
         self._fields_from_sums(pos, vel, t0)
 
-    def _build(self, position, velocity, area):
-        """:meth:`update_fields` of grains given as arrays (a restart's saved grains)."""
-        t0 = perf_counter()
-        q = np.empty((area.shape[0], 3))
-        q[:, 0] = area
-        q[:, 1:] = area[:, None] * velocity
-        self._fields_from_sums(position.copy(), velocity.copy(), t0,
-                               self.dep.deposit_sums(position, q))
-
-    def _fields_from_sums(self, position, velocity, t0, sums=None):
+    def _fields_from_sums(self, position, velocity, t0):
         self._grains = (position, velocity)  # what the fields were built from (restarts)
         if self.fields is None:
             self._field_arrays, self.fields = new_fields(self.grid)
-        fill_fields(self, self._sums if sums is None else sums, self._field_arrays)
+        fill_fields(self, self._sums, self._field_arrays)
         t1 = perf_counter()
         self.A, self.b = self.assembler.assemble(self.fields.cx, self.fields.cy)
         self._limit = None  # the explicit limit of these fields, computed when asked
@@ -221,7 +223,8 @@ class DarcyModel(DarcyOutput, FluidModel):
             self.update_fields(particles)
             self._update_force()
         t0 = perf_counter()
-        F, self._forces_sum = self.dep.gather_area(particles, self.force_n)  # area x N/m^2
+        F, self._forces_sum = self.dep.gather_area(particles.position, particles.area,
+                                                   self.force_n)  # area x N/m^2
         self.timings["coupling"] += perf_counter() - t0
         return F
 
@@ -255,8 +258,7 @@ class DarcyModel(DarcyOutput, FluidModel):
         idx = np.asarray(indices, dtype=np.int64)
         if idx.size == 0 or self.force_n is None:
             return
-        F = particles.area[idx, None] * self.dep.interpolate_at(particles.position[idx],
-                                                                self.force_n)
+        F, _ = self.dep.gather_area(particles.position[idx], particles.area[idx], self.force_n)
         particles.fluid_force[idx] = F
         self._forces_sum = particles.fluid_force.sum(axis=0)
 

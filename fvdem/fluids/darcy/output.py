@@ -27,8 +27,9 @@ class DarcyOutput:
 
     @property
     def void_fraction(self):
-        """Storage void fraction phi at cells (3-D, mapped), (nx, ny)."""
-        return self.fields.phi_c if self.fields is not None else np.ones(self.grid.shape)
+        """Storage void fraction phi at cells (3-D, mapped), (nx, ny); a copy (the model's
+        ``fields`` are rewritten in place at every gas step)."""
+        return self.fields.phi_c.copy() if self.fields is not None else np.ones(self.grid.shape)
 
     @property
     def permeability(self):
