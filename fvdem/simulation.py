@@ -298,8 +298,11 @@ class Simulation:
                                      and plan.stats_due(self, nxt))
             self._advance(stats)
             if nxt >= plan.wake or plan.every_step is not None:
-                for a in plan.due(self, nxt):
-                    self._call(a)
+                due = plan.due(self, nxt)
+                if due:
+                    with self.engine.released():  # activities see the caller's threads
+                        for a in due:
+                            self._call(a)
 
     def resume_command(self) -> str:
         """The shell command that continues this run (its ``--set`` overrides included)."""

@@ -157,8 +157,8 @@ def test_banner_says_when_the_dem_steps_on_one_thread(case_dir, capsys):
 
 def test_small_systems_hold_one_thread_for_the_loop_and_give_the_threads_back(make_case):
     """Below PARALLEL_MIN the drivers' loops pin numba at one thread once (not twice per
-    step); callbacks inside see one thread, the caller's count comes back afterwards, and
-    the steps give the bits of the unpinned engine.step."""
+    step); callbacks see the caller's count, which also comes back afterwards, and the
+    steps give the bits of the unpinned engine.step."""
     import numba
     import numpy as np
 
@@ -176,8 +176,14 @@ def test_small_systems_hold_one_thread_for_the_loop_and_give_the_threads_back(ma
         sim.add_callback("threads", lambda s: seen.append(numba.get_num_threads()),
                          IterationInterval(5))
         sim.run()
-        # step 0 is called before the loop; every later call inside it
-        assert len(seen) > 2 and set(seen[1:]) == {1} and numba.get_num_threads() == 2
+        # callbacks (and every activity) see the caller's threads: a larger system
+        # stepped from one runs in parallel; the DEM steps in between on one thread
+        assert len(seen) > 2 and set(seen) == {2} and numba.get_num_threads() == 2
+        with sim.engine.pinned():
+            assert numba.get_num_threads() == 1
+            with sim.engine.released():
+                assert numba.get_num_threads() == 2
+            assert numba.get_num_threads() == 1
         ref = fvdem.Simulation(make_case("box", {"time.end": 0.002}, name="ref"), write=False)
         ref._start()
         for _ in range(sim.step_count):  # engine.step alone: switched per step

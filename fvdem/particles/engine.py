@@ -65,6 +65,7 @@ class DEMEngine:
         # below this many grains a step is shorter than the cost of waking threads
         self.serial = particles.n < PARALLEL_MIN
         self._pinned = False  # inside pinned(): numba already at one thread
+        self._outer_threads = 1  # the thread count pinned() will give back
         self.edge_correction = bool(edge_correction)
         self.dt_edge = 0.0
         self.bounds = np.asarray(bounds, dtype=np.float64)
@@ -219,18 +220,34 @@ class DEMEngine:
     def pinned(self):
         """Hold numba at one thread while a small system takes many steps (the drivers'
         loops): :meth:`step` then skips switching the thread count twice per step
-        (~5 us, a tenth of a step of 1300 grains). A no-op for large systems."""
+        (~5 us, a tenth of a step of 1300 grains). A no-op for large systems; the run
+        loop gives the caller's count back while activities run (:meth:`released`)."""
         nt = numba.get_num_threads()
         if not self.serial or nt == 1 or self._pinned:
             yield
             return
         numba.set_num_threads(1)
-        self._pinned = True
+        self._pinned, self._outer_threads = True, nt
         try:
             yield
         finally:
             self._pinned = False
             numba.set_num_threads(nt)
+
+    @contextlib.contextmanager
+    def released(self):
+        """Inside :meth:`pinned`: the caller's thread count back for a while (the run's
+        activities and callbacks, which may step other, larger systems)."""
+        if not self._pinned:
+            yield
+            return
+        numba.set_num_threads(self._outer_threads)
+        self._pinned = False
+        try:
+            yield
+        finally:
+            self._pinned = True
+            numba.set_num_threads(1)
 
     def step(self, dt, want_stats=False):
         """Advance one DEM step of ``dt`` s (the same ``dt`` every step).
