@@ -366,3 +366,17 @@ def test_public_gas_outputs_are_snapshots_not_the_reused_buffers(make_case):
     assert np.array_equal(phi0, kept["void_fraction"])
     for k, v in kept.items():
         np.testing.assert_array_equal(cd0[k], v, err_msg=k)
+
+
+def test_build_fields_gives_the_fields_of_the_model_gas_step(make_case):
+    """The public build_fields (new arrays) and the model's in-place fields are the same
+    bits for the same grains (fixed grains' velocities zero)."""
+    from fvdem.fluids.darcy import build_fields
+    sim = fvdem.Simulation(make_case("darcy-layer", {"time.end": 1.0}), write=False)
+    sim.step(30)
+    p, m = sim.particles, sim.fluid
+    m.update_fields(p)
+    f = build_fields(m, p.position, p.area, np.where(p.fixed[:, None], 0.0, p.velocity))
+    for k in ("rho_n", "u_n", "c_n", "cx", "cy", "phi_c", "source", "ux", "uy", "phi_n"):
+        np.testing.assert_array_equal(getattr(f, k), getattr(m.fields, k), err_msg=k)
+    assert np.abs(f.u_n).max() > 0

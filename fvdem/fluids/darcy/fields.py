@@ -18,8 +18,9 @@ solid flux ``rho_s u`` this module builds, with the cut-off ``rho_min``
   ``dt_max = min_cells phi_c / |A_kk|``, which for uniform ``c`` inside the mesh
   is ``phi dx^2 dy^2 / (2 c (dx^2 + dy^2))`` (= ``phi dx^2 / (4 c)`` for dx = dy).
 
-Deposition is one numba pass over the grains (:meth:`Deposition.deposit_sums`), the
-fields another over the mesh (:mod:`fvdem.fluids.darcy.kernels`).
+Deposition is one numba pass over the grains (:meth:`Deposition.deposit_grains`), the
+fields another over the mesh (:mod:`fvdem.fluids.darcy.kernels`), into arrays that
+the model reuses every gas step (:func:`new_fields`, :func:`fill_fields`).
 """
 
 from __future__ import annotations
@@ -62,11 +63,11 @@ def build_fields(model, position, area, velocity) -> DarcyFields:
         depth, wall_x / wall_y: masks of faces where the grain normal velocity is zero).
     position : (N, 2) m.  area : (N,) m^2 (pi r^2).  velocity : (N, 2) m/s (0 if fixed).
     """
-    q = np.empty((area.shape[0], 3))
-    q[:, 0] = area
-    q[:, 1:] = area[:, None] * velocity
+    n = area.shape[0]
     arrays, fields = new_fields(model.grid)
-    fill_fields(model, model.dep.deposit_sums(position, q), arrays)
+    sums = model.dep.deposit_grains(position, velocity, np.zeros(n, dtype=bool), area,
+                                    np.empty((n, 2)), np.empty((n, 2)))
+    fill_fields(model, sums, arrays)
     return fields
 
 
@@ -80,7 +81,7 @@ def new_fields(grid) -> tuple[dict, DarcyFields]:
 
 def fill_fields(model, dep, arrays) -> None:
     """Every field of the deposited node sums ``dep`` (nx+1, ny+1, 3) of grain area and
-    area times velocity (:meth:`Deposition.deposit_sums`), written into ``arrays`` (of
+    area times velocity (:meth:`Deposition.deposit_grains`), written into ``arrays`` (of
     :func:`new_fields`) by one numba pass (:func:`.kernels.node_and_face_fields`)."""
     o, g = model.options, model.grid
     node_and_face_fields(dep, model.dep.dual_area, o.rho_min, o.rho_max,
