@@ -54,6 +54,7 @@ class Case:
     probes: list = field(default_factory=list)  # [[output.probe]] (sections.Probe)
     stops: list = field(default_factory=list)  # [[time.stop]] (sections.Stop)
     overrides: dict = field(default_factory=dict)  # the --set overrides it was loaded with
+    scales: dict | None = None  # units = "darcy": the seed's scales (units.darcy_scales)
 
     @property
     def seed(self) -> int:
@@ -170,7 +171,9 @@ def _load_case(path, overrides) -> Case:
     from .units import file_scale
     csv_scale = file_scale(scales)
     try:
-        return _validated(raw, file, cdir, overrides, problems, csv_scale)
+        case = _validated(raw, file, cdir, overrides, problems, csv_scale)
+        case.scales = scales
+        return case
     except CaseError as exc:
         if scales is None or type(exc) is not CaseError:
             raise

@@ -269,19 +269,6 @@ def estimate_run(case, budget=2.0) -> Estimate:
                     gas_steps, done, gas_done)
 
 
-def _darcy_tau(case) -> float | None:
-    """The time scale tau (s) of a ``units = "darcy"`` case (seed eq. 2.16), else None."""
-    if getattr(case.info, "units", None) != "darcy":
-        return None
-    o = case.fluid.options
-    try:
-        from .units import darcy_scales
-        return darcy_scales(o.pe, o.fr, viscosity=o.viscosity,
-                            grain_density=case.particles.density, kozeny=o.kozeny)["tau"]
-    except (AttributeError, ValueError, TypeError):
-        return None
-
-
 def estimate_lines(case, budget=2.0) -> list[str]:
     """The ``fvdem check`` line(s) of the run-time estimate."""
     e = estimate_run(case, budget)
@@ -294,7 +281,7 @@ def estimate_lines(case, budget=2.0) -> list[str]:
         kinds = ", ".join(s.kind for s in case.stops)
         rate = (e.total_s - e.startup_s) / case.time.end if case.time.end > 0 else 0.0
         end, per = f"{case.time.end:.6g} s", f"~{rate:.3g} s of wall per simulated second"
-        tau = _darcy_tau(case)
+        tau = (getattr(case, "scales", None) or {}).get("tau")
         if tau:  # a darcy-units case: its file gives times in tau
             end = f"{case.time.end / tau:.6g} tau ({case.time.end:.4g} s)"
             per = f"~{rate * tau:.3g} s of wall per tau"

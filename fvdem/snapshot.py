@@ -32,8 +32,7 @@ def _tau_note(case_dir, times) -> str:
     seconds (the case's own values are in tau); else ""."""
     try:
         from .case import load_case
-        from .estimate import _darcy_tau
-        tau = _darcy_tau(load_case(case_dir))
+        tau = (load_case(case_dir).scales or {}).get("tau")
     except Exception:  # noqa: BLE001  (only a hint in a warning)
         return ""
     if not tau:
