@@ -159,20 +159,6 @@ def brute_force_forces(pos, vel, radius, mass, fixed, k, eta, c_zeta, mode, per_
 
 
 @nb.njit(inline="always", **JIT)
-def wall_gap(side, xi, yi, ri, bounds):
-    """Overlap ``delta`` (m, > 0 in contact) of a disc with spring wall ``side`` (0 left,
-    1 right, 2 bottom, 3 top of ``bounds`` = (x0, x1, y0, y1)) and the wall's inward
-    normal (nx, ny)."""
-    if side == 0:
-        return bounds[0] - (xi - ri), 1.0, 0.0
-    if side == 1:
-        return (xi + ri) - bounds[1], -1.0, 0.0
-    if side == 2:
-        return bounds[2] - (yi - ri), 0.0, 1.0
-    return (yi + ri) - bounds[3], 0.0, -1.0
-
-
-@nb.njit(inline="always", **JIT)
 def min_image(dx, per, length):
     """Nearest periodic image of a coordinate difference."""
     if per:
@@ -336,7 +322,18 @@ def forces(pos, vd, radius, mass, fixed, nstart, nbr, etp, k, eta, c_zeta, mode,
             for side in range(4):
                 if kinds[side] != WALL:
                     continue
-                delta, nx, ny = wall_gap(side, xi, yi, ri, bounds)
+                if side == 0:
+                    delta = bounds[0] - (xi - ri)
+                    nx, ny = 1.0, 0.0
+                elif side == 1:
+                    delta = (xi + ri) - bounds[1]
+                    nx, ny = -1.0, 0.0
+                elif side == 2:
+                    delta = bounds[2] - (yi - ri)
+                    nx, ny = 0.0, 1.0
+                else:
+                    delta = (yi + ri) - bounds[3]
+                    nx, ny = 0.0, -1.0
                 if delta < -reach:
                     continue
                 # overlap rate: the grain's velocity towards the wall

@@ -45,7 +45,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..kernels import JIT, WALL, _boundary, edge_weight, min_image, wall_gap
+from ..kernels import JIT, WALL, _boundary, edge_weight, min_image
 
 
 @nb.njit(inline="always", **JIT)
@@ -188,7 +188,18 @@ def forces(pos, vp, vh, mass, fixed, nstart, nbr, etp, hist, k, kt, eta_t_abs,
             for side in range(4):
                 if kinds[side] != WALL:
                     continue
-                delta, nx, ny = wall_gap(side, xi, yi, ri, bounds)
+                if side == 0:
+                    delta = bounds[0] - (xi - ri)
+                    nx, ny = 1.0, 0.0
+                elif side == 1:
+                    delta = (xi + ri) - bounds[1]
+                    nx, ny = -1.0, 0.0
+                elif side == 2:
+                    delta = bounds[2] - (yi - ri)
+                    nx, ny = 0.0, 1.0
+                else:
+                    delta = (yi + ri) - bounds[3]
+                    nx, ny = 0.0, -1.0
                 vr = -(vxi * nx + vyi * ny)  # overlap rate
                 w = 0.0 if delta < -reach else edge_weight(delta, vr, dt_edge)
                 if w == 0.0:
