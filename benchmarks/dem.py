@@ -50,6 +50,7 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))  # the fvdem of this tree, not an installed one
 D = 2.0e-3            # disc diameter, m
 RHO = 2700.0          # density, kg/m^3
 PITCH = 1.99e-3       # lattice pitch, m
