@@ -13,7 +13,7 @@ from fvdem.tools.cli import main
 
 # four grains, no gravity, 1 cm cells: two in cell (1, 1) moving apart along x at +-u,
 # one alone in cell (3, 3) at (u, 2u), one fixed in cell (0, 4); none meets another or
-# leaves its cell during the 0.05 s window (they move 0.5 mm)
+# leaves its cell during the 0.01 s window (they move 0.1 mm)
 U = 0.01
 CSV = ("x, y, vx, vy, radius, fixed\n"
        f"0.0125, 0.015, {-U!r}, 0.0, 0.002, 0\n"
@@ -21,17 +21,17 @@ CSV = ("x, y, vx, vy, radius, fixed\n"
        f"0.035, 0.035, {U!r}, {2 * U!r}, 0.001, 0\n"
        "0.005, 0.045, 0.0, 0.0, 0.003, 1\n")
 GRAINS = {"domain.gravity": [0.0, 0.0], "particles.region": [],
-          "particles.file": "particles.csv", "time.end": 0.05,
-          "output.average": [{"name": "all", "cells": [5, 5], "every": 0.005}]}
+          "particles.file": "particles.csv", "time.end": 0.01,
+          "output.average": [{"name": "all", "cells": [5, 5], "every": 0.001}]}
 
 
 def test_binned_grain_fields_are_exact(case_dir):
     d = case_dir("box", GRAINS, files={"particles.csv": CSV})
     fvdem.Simulation(fvdem.load_case(d)).run()
     r = fvdem.read(d)
-    assert list(r.average_times("all")) == [0.05]
+    assert list(r.average_times("all")) == [0.01]
     a = r.average("all")
-    assert a["samples"][0, 0] == 11  # t = 0, 0.005, ..., 0.05
+    assert a["samples"][0, 0] == 11  # t = 0, 0.001, ..., 0.01
     area = np.zeros((5, 5))
     area[1, 1] = 2 * np.pi * 0.002**2
     area[3, 3] = np.pi * 0.001**2
