@@ -202,6 +202,29 @@ def test_assembler_equals_laplacian(bcs):
     np.testing.assert_allclose(A2.data[asm.diag_pos], A.diagonal(), rtol=1e-14)
 
 
+def test_simple_pressure_correction_is_the_shared_laplacian():
+    """SIMPLE's pressure-correction matrix (seed eq. 3.11) is -div(c grad P') of the shared
+    operator with c = eps_f d_f A_f h_f on inner faces and eps_f d_f A_f h_f / 2 on a
+    pressure side (the Laplacian's half-cell distance; d_f = 0 on the closed sides)."""
+    from fvdem.grid.operators import Stencil5
+    from fvdem.models.simple.kernels import pressure_matrix
+    rng = np.random.default_rng(7)
+    depth = 0.004
+    eps = rng.uniform(0.3, 1.0, G.shape)
+    dxc, dyc = rng.uniform(1e-4, 1e-3, G.xface_shape), rng.uniform(1e-4, 1e-3, G.yface_shape)
+    dxc[0], dxc[-1], dyc[:, 0] = 0.0, 0.0, 0.0  # closed left, right, bottom; top: pressure
+    st = Stencil5(G.shape)
+    pressure_matrix(eps, dxc, dyc, G.dx, G.dy, depth, False, st.diag_pos, st.pW, st.pE,
+                    st.pS, st.pN, st.matrix.data)
+    ex = np.vstack([eps[:1], 0.5 * (eps[1:] + eps[:-1]), eps[-1:]])
+    ey = np.hstack([eps[:, :1], 0.5 * (eps[:, 1:] + eps[:, :-1]), eps[:, -1:]])
+    cx = ex * dxc * G.dy * depth * G.dx**2
+    cy = ey * dyc * G.dx * depth * G.dy**2
+    cy[:, -1] /= 2.0
+    A, _ = laplacian(G, cx, cy, {"top": ("pressure", 0.0)})
+    assert abs(st.matrix + A).max() < 1e-13 * abs(A).max()
+
+
 def test_assembler_on_a_mesh_whose_flat_index_squared_overflows_int32():
     from fvdem.grid.operators import LaplacianAssembler
     g = StaggeredGrid(220, 220, 1.0, 1.0)  # ncells^2 > 2^31

@@ -54,8 +54,9 @@ def stencil_fill(data, pP, pW, pE, pS, pN, aP, aW, aE, aS, aN):
             data[pN[k]] -= aN[k]
 
 
-# boundary kinds of the operator kernels (fvdem.grid.operators.KINDS, in that order)
-CLOSED, PRESSURE, FLUX, PERIODIC = 0, 1, 2, 3
+# boundary kinds of the operator kernels (fvdem.grid.operators.KINDS, in that order);
+# COMPLETE (conductance_fill only): a boundary face whose conductance needs no change
+CLOSED, PRESSURE, FLUX, PERIODIC, COMPLETE = 0, 1, 2, 3, 4
 
 
 @nb.njit(**JIT)
@@ -108,10 +109,31 @@ def laplacian_fill(cx, cy, dx, dy, kinds, kl, kr, kb, kt, vl, vr, vb, vt, b_flux
     Periodic directions use the mean of the two wrap faces' coefficients; a pressure
     face adds ``2 c / h^2`` to the diagonal and ``2 c P_b / h^2`` to ``b``; a flux face's
     inflow is in ``b_flux``. ``kl`` .. ``kt``: the code of each boundary face.
+    The one five-point assembly, :func:`conductance_fill`, with conductances ``c / h^2``.
+    """
+    conductance_fill(cx, cy, 1.0 / (dx * dx), 1.0 / (dy * dy), kinds, kl, kr, kb, kt,
+                     vl, vr, vb, vt, b_flux, False, -1.0, pP, pW, pE, pS, pN, data, b)
+
+
+@nb.njit(**JIT)
+def conductance_fill(cx, cy, sx, sy, kinds, kl, kr, kb, kt, vl, vr, vb, vt, b_flux, pin,
+                     sign, pP, pW, pE, pS, pN, data, b):
+    """The five-point matrix of a flux ``sum_f a_f (P_nb - P)`` on a Stencil5 pattern:
+    the one assembly of both gas models' pressure equations (Darcy's Laplacian, SIMPLE's
+    pressure correction, seed eq. 3.11).
+
+    A face's conductance is ``a_f = c_f s`` (``s = sx`` on x-faces, ``sy`` on y-faces).
+    Row ``r`` gets ``sign * sum_f a_f`` on the diagonal and ``-sign * a_f`` at each
+    neighbour (``sign = -1``: ``div(c grad P)``, negative semi-definite; ``+1``: its
+    negative, SPD). Boundary faces by kind (``kinds``: the sides', ``kl`` .. ``kt``: each
+    face's): periodic sides use the mean of the two wrap faces; a pressure face counts
+    twice on the diagonal (half-cell distance) and adds ``2 a_f P_b`` to ``b``; a closed
+    or flux face is removed (its inflow is in ``b_flux``); a ``COMPLETE`` face keeps its
+    one conductance (the caller's coefficient already holds the distance). ``pin``: the
+    reference ``P(0, 0)`` decoupled from its neighbours (a closed box; symmetric).
     """
     nx, ny = b.shape
     data[:] = 0.0
-    ax2, ay2 = 1.0 / (dx * dx), 1.0 / (dy * dy)
     for i in range(nx):
         for j in range(ny):
             r = i * ny + j
@@ -126,7 +148,7 @@ def laplacian_fill(cx, cy, dx, dy, kinds, kl, kr, kb, kt, vl, vr, vb, vt, b_flux
                     cs = 0.5 * (cy[i, 0] + cy[i, ny])
                 if j == ny - 1:
                     cn = 0.5 * (cy[i, 0] + cy[i, ny])
-            aw, ae, as_, an = cw * ax2, ce * ax2, cs * ay2, cn * ay2
+            aw, ae, as_, an = cw * sx, ce * sx, cs * sy, cn * sy
             diag = ((aw + ae) + as_) + an
             bb = b_flux[i, j]
             if i == 0 and kinds[0] != PERIODIC:
@@ -137,23 +159,32 @@ def laplacian_fill(cx, cy, dx, dy, kinds, kl, kr, kb, kt, vl, vr, vb, vt, b_flux
                 diag, bb = _side_term(kb[i], as_, vb[i], diag, bb)
             if j == ny - 1 and kinds[3] != PERIODIC:
                 diag, bb = _side_term(kt[i], an, vt[i], diag, bb)
+            if pin and ((i == 0 and j == 0) or (i == 1 and j == 0)):
+                aw = 0.0 if i == 1 else aw
+                ae = 0.0 if i == 0 else ae
+            if pin and ((i == 0 and j == 0) or (i == 0 and j == 1)):
+                as_ = 0.0 if j == 1 else as_
+                an = 0.0 if j == 0 else an
             b[i, j] = bb
-            data[pP[r]] -= diag
+            data[pP[r]] += sign * diag
             if pW[r] >= 0:
-                data[pW[r]] += aw
+                data[pW[r]] -= sign * aw
             if pE[r] >= 0:
-                data[pE[r]] += ae
+                data[pE[r]] -= sign * ae
             if pS[r] >= 0:
-                data[pS[r]] += as_
+                data[pS[r]] -= sign * as_
             if pN[r] >= 0:
-                data[pN[r]] += an
+                data[pN[r]] -= sign * an
 
 
 @nb.njit(**JIT)
 def _side_term(kind, a, value, diag, bb):
-    """A boundary face's share: pressure (one-sided, Dirichlet) or none (closed, flux)."""
+    """A boundary face's share: pressure (one-sided, Dirichlet), as it is (complete) or none
+    (closed, flux)."""
     if kind == PRESSURE:
         return diag + a, bb + 2.0 * a * value
+    if kind == COMPLETE:
+        return diag, bb
     return diag - a, bb
 
 

@@ -15,7 +15,8 @@ import math
 import numba as nb
 import numpy as np
 
-from fvdem.grid.operators.kernels import mean_c2xf_at, mean_c2yf_at
+from fvdem.grid.operators.kernels import (COMPLETE, conductance_fill, mean_c2xf_at,
+                                          mean_c2yf_at)
 from fvdem.jit import JIT
 
 
@@ -247,34 +248,27 @@ def mass_imbalance(u, v, eps, eps0, dx, dy, depth, dt, m):
 def pressure_matrix(eps, dxc, dyc, dx, dy, depth, closed, pP, pW, pE, pS, pN, data):
     """Pressure-correction matrix (eq. 3.11, SPD) into the CSR ``data`` of a Stencil5.
 
-    Face coefficients ``eps_f A_f d_f``; a boundary face with ``d > 0`` (a pressure
-    side) keeps its term on the diagonal (P' = 0 outside). ``closed``: the reference
-    P'(0, 0) = 0, cell 0 decoupled (symmetric).
+    Face conductances ``eps_f A_f d_f`` (``d_f`` of the momentum solve: 0 on a closed
+    face), assembled by the gas models' one five-point kernel
+    (:func:`fvdem.grid.operators.kernels.conductance_fill`, ``sign = +1``): a boundary
+    face with ``d > 0`` (a pressure side) keeps its term on the diagonal (P' = 0
+    outside). ``closed``: the reference P'(0, 0) = 0, cell 0 decoupled (symmetric).
     """
     nx, ny = eps.shape
-    data[:] = 0.0
-    for i in range(nx):
+    gx = np.empty((nx + 1, ny))
+    gy = np.empty((nx, ny + 1))
+    for i in range(nx + 1):
         for j in range(ny):
-            r = i * ny + j
-            aw = mean_c2xf_at(eps, i, j) * dy * depth * dxc[i, j]
-            ae = mean_c2xf_at(eps, i + 1, j) * dy * depth * dxc[i + 1, j]
-            as_ = mean_c2yf_at(eps, i, j) * dx * depth * dyc[i, j]
-            an = mean_c2yf_at(eps, i, j + 1) * dx * depth * dyc[i, j + 1]
-            data[pP[r]] += aw + ae + as_ + an
-            if closed and ((i == 0 and j == 0) or (i == 1 and j == 0)):
-                aw = 0.0 if i == 1 else aw
-                ae = 0.0 if i == 0 else ae
-            if closed and ((i == 0 and j == 0) or (i == 0 and j == 1)):
-                as_ = 0.0 if j == 1 else as_
-                an = 0.0 if j == 0 else an
-            if pW[r] >= 0:
-                data[pW[r]] -= aw
-            if pE[r] >= 0:
-                data[pE[r]] -= ae
-            if pS[r] >= 0:
-                data[pS[r]] -= as_
-            if pN[r] >= 0:
-                data[pN[r]] -= an
+            gx[i, j] = mean_c2xf_at(eps, i, j) * dy * depth * dxc[i, j]
+    for i in range(nx):
+        for j in range(ny + 1):
+            gy[i, j] = mean_c2yf_at(eps, i, j) * dx * depth * dyc[i, j]
+    complete = np.full(4, COMPLETE, dtype=np.int64)
+    kx, ky = np.full(ny, COMPLETE, dtype=np.int64), np.full(nx, COMPLETE, dtype=np.int64)
+    zx, zy = np.zeros(ny), np.zeros(nx)
+    b = np.empty((nx, ny))
+    conductance_fill(gx, gy, 1.0, 1.0, complete, kx, kx, ky, ky, zx, zx, zy, zy,
+                     np.zeros((nx, ny)), closed, 1.0, pP, pW, pE, pS, pN, data, b)
 
 
 @nb.njit(**JIT)
