@@ -184,6 +184,7 @@ def test_local_cluster_has_one_thread_and_one_numba_thread_per_worker():
         assert os.environ.get("NUMBA_NUM_THREADS") == before
 
 
+@pytest.mark.slow  # compiles every kernel cold in two workers: about a minute
 def test_a_sweep_from_the_command_line_compiles_in_its_workers(case_dir, tmp_path):
     """`fvdem sweep` in a fresh process whose workers find no numba cache: the spawned
     workers import fvdem.tools.cli (numba) before a Nanny's env applies, so a compilation
