@@ -76,7 +76,8 @@ class SimpleFluid(SimpleOutput, FluidModel):
         self.ex = exchange(self.grid, self.depth, self.gas.xsolved, self.gas.ysolved,
                            self.mapping, self.mean_diameter, o.min_void_fraction, o.drag,
                            o.viscosity, o.density, grav, pside,
-                           width if not FACTORISED else None, o.coupling.slip)
+                           width if not FACTORISED else None, o.coupling.slip,
+                           grain_velocity=getattr(o.coupling, "grain_velocity", "own"))
         self._deposit(particles)
         self._solid_prev = self.solid2.copy()
         self._pos_prev = particles.position.copy()
@@ -187,7 +188,7 @@ class SimpleFluid(SimpleOutput, FluidModel):
         self._pos_prev[idx] = virtual
         if not self.last:  # no gas step yet: the first one sees them
             return
-        self._deposit(self._grains_prev(particles, self.ex.up.copy()))
+        self._deposit(self._grains_prev(particles, self.ex.own_velocity().copy()))
         t0 = perf_counter()
         self._forces = self.ex.forces(self.gas.u, self.gas.v, self.gas.P,
                                       self.gas.inertia(self.void_fraction))
@@ -291,6 +292,12 @@ class SimpleFluid(SimpleOutput, FluidModel):
                             "the inviscid gas's self-induced velocity estimate and does not "
                             "hold with 'fluid.simple.viscous' = true (allowed there: \"cell\"; "
                             "docs/coupling.md)")
+        if (getattr(coupling, "grain_velocity", "own") == "cell-average"
+                and getattr(coupling, "void_fraction", "cell") != "cell"):
+            problems.append(f"{case.file}: 'fluid.simple.coupling.grain_velocity' = "
+                            "\"cell-average\" (the seed's cell-averaged grain velocity) needs "
+                            "'fluid.simple.coupling.void_fraction' = \"cell\" (allowed with "
+                            "\"smoothed\": \"own\")")
         for side, b in fl.boundaries.items():
             walls = {p.kind for p in getattr(b, "patches", ())} & {"no-slip", "wall_velocity"}
             if walls and not viscous:

@@ -31,6 +31,12 @@ class CouplingOptions:
                        doc="cell: the slip of the gas a grain sees (seed); undisturbed: "
                            "corrected for the grain's own disturbance of the inviscid gas "
                            "(self-induced velocity, docs/coupling.md), for dilute grains")
+    grain_velocity: str = option("own", choices=("own", "cell-average"),
+                                 doc="the grain velocity in a grain's slip and in the gas's "
+                                     "drag source: own (each grain's); cell-average: the "
+                                     "seed's (seed eq. 2.20's U, 'the particle velocity "
+                                     "vector averaged in a cell'; fixed grains at rest), "
+                                     "void_fraction = cell only (docs/studies/falling-layer.md)")
 
 
 #: default kernel bandwidth, in mean grain diameters (docs/coupling.md)

@@ -191,7 +191,7 @@ class EventLog(Activity):
         self.csv.flush(fsync=fsync)
 
     def rewind(self, sim, time):
-        self.csv.truncate_after(time)
+        self.csv.truncate_after(time, increasing=False)   # as opened: ties are one event
 
     def finish(self, sim):
         listeners = getattr(sim, self.source).listeners

@@ -46,6 +46,30 @@ def face_kinds(solved, axis):
     return kind.ravel()
 
 
+def cell_averaged_velocity(indptr, cells, areas, velocity, ncells):
+    """The seed's grain velocity of the drag (seed 2.2.2, eq. 2.20's U: "the particle
+    velocity vector averaged in a cell"), at every grain, (N, 2).
+
+    Per cell the area-weighted mean velocity of the grains in it, ``U_c = sum_g a_gc v_g /
+    sum_g a_gc`` (``a_gc`` the exact disc-cell overlaps, the void fraction's weights), and
+    per grain the mean of its cells' ``U_c`` with the same weights. Fixed grains count at
+    rest (``velocity`` has them at 0). Momentum stays pairwise: the grain's drag and the
+    gas's source use the same value.
+    """
+    n = len(indptr) - 1
+    grain = np.repeat(np.arange(n), np.diff(indptr))
+    a = np.asarray(areas, dtype=float)
+    wc = np.bincount(cells, weights=a, minlength=ncells)
+    wg = np.bincount(grain, weights=a, minlength=n)
+    out = np.zeros((n, 2))
+    for c in range(2):
+        uc = np.bincount(cells, weights=a * velocity[grain, c], minlength=ncells)
+        uc = uc / np.where(wc > 0, wc, 1.0)
+        s = np.bincount(grain, weights=a * uc[cells], minlength=n)
+        out[:, c] = np.where(wg > 0, s / np.where(wg > 0, wg, 1.0), velocity[:, c])
+    return out
+
+
 class GrainExchange:
     """Exact-area deposition and exchange terms on ``grid`` (module docstring).
 
@@ -62,11 +86,13 @@ class GrainExchange:
     width : None (the seed's exact disc-cell areas) or the bandwidth of the Gaussian
         kernel, m (:class:`fvdem.coupling.smoothing.KernelDeposition`).
     slip : "cell" (the slip seen) or "undisturbed" (:mod:`fvdem.coupling.smoothing`).
+    grain_velocity : "own" (each grain's velocity in its slip and source) or
+        "cell-average" (the seed's: :func:`cell_averaged_velocity`).
     """
 
     def __init__(self, grid, depth, xsolved, ysolved, mapping, mean_diameter, min_void, drag,
                  mu, rho, gravity=(0.0, 0.0), pressures=(np.nan,) * 4, width=None,
-                 slip="cell"):
+                 slip="cell", grain_velocity="own"):
         self.grid, self.depth = grid, float(depth)
         self.mapping, self.mean_diameter, self.min_void = mapping, mean_diameter, min_void
         self.closure, self.code = dragmod.get_closure(drag), dragmod.closure_code(drag)
@@ -80,6 +106,9 @@ class GrainExchange:
             raise ValueError(f"slip {slip!r} not in ('cell', 'undisturbed')")
         if slip == "undisturbed" and self.code < 0:
             raise ValueError("slip = 'undisturbed' needs a built-in drag closure")
+        if grain_velocity not in ("own", "cell-average"):
+            raise ValueError(f"grain_velocity {grain_velocity!r} not in ('own', 'cell-average')")
+        self.grain_velocity = grain_velocity
         self.selfc = smoothing.self_coefficient(rho, depth) if slip == "undisturbed" else 0.0
         self.s2 = np.zeros((0, 2))
         self.kind_x, self.kind_y = face_kinds(xsolved, 0), face_kinds(ysolved, 1)
@@ -87,6 +116,11 @@ class GrainExchange:
         self.k = None
         self._map_code = MAPPING_CODES[mapping]
         self._slab = 2.0 * mean_diameter / (3.0 * self.depth)
+
+    def own_velocity(self):
+        """The grains' own velocities of the last :meth:`update` (fixed grains at rest),
+        (N, 2): :attr:`up` unless ``grain_velocity = "cell-average"`` replaced it."""
+        return getattr(self, "up_own", self.up)
 
     def eps3(self, solid2):
         """3-D void fraction of the closures from the 2-D solid area per cell (m^2),
@@ -124,7 +158,9 @@ class GrainExchange:
         flat = eps.ravel()
         self.x = K.half_entries(indptr, cells, areas, ap, g.ny, 0, flat, ex, phic, pscale)
         self.y = K.half_entries(indptr, cells, areas, ap, g.ny, 1, flat, ey, phic, pscale)
-        self.up = np.where(particles.fixed[:, None], 0.0, particles.velocity)
+        self.up = self.up_own = np.where(particles.fixed[:, None], 0.0, particles.velocity)
+        if self.grain_velocity == "cell-average":
+            self.up = cell_averaged_velocity(indptr, cells, areas, self.up, g.ncells)
         self.d_p = 2.0 * np.asarray(particles.radius, dtype=float)
         self.vol_p = vp
         self.k = np.zeros(particles.n)
