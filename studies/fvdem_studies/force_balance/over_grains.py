@@ -111,24 +111,45 @@ def study(out=None):
                   figure(rows, out / "fig4_2_4_3_over_grains.png")]
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=None)
-    rows, paths = study(ap.parse_args(argv).out)
+def table(rows, width=40.0) -> str:
+    """Markdown: the deviation (%) against each drop, a row per layout and cut-off, a
+    column per box size (``width``)."""
+    out = []
     for measure in MEASURES:
-        print(f"\nagainst the drop {measure} (L = 40 l0):\n| layout | rho_min | "
-              + " | ".join(f"box {b:.3g}" for b in BOXES) + " |")
-        print("|---|---:|" + "---:|" * len(BOXES))
+        out += [f"Against the drop **{measure}** (L = {width:g} l0):", "",
+                "| layout | rho_min | " + " | ".join(f"box {b:.3g}" for b in BOXES) + " |",
+                "|---|---:|" + "---:|" * len(BOXES)]
         for layout in LAYOUTS:
             for rho_min in RHO_MIN:
-                sel = [r for r in rows if r["layout"] == layout and r["rho_min"] == rho_min
-                       and r["width_l0"] == 40.0]
-                print(f"| {layout} | {rho_min} | "
-                      + " | ".join(f"{100 * r[f'error_{measure}']:+.2f} %" for r in sel) + " |")
-    spread = max(abs(a[f"error_{k}"] - b[f"error_{k}"]) for k in MEASURES for a in rows
-                 for b in rows if (a["layout"], a["rho_min"], a["box_l0"]) ==
-                 (b["layout"], b["rho_min"], b["box_l0"]))
-    print(f"\nlargest difference between the widths 40, 80, 160 l0: {100 * spread:.2g} %")
+                sel = {float(r["box_l0"]): r for r in rows if r["layout"] == layout
+                       and float(r["rho_min"]) == rho_min and float(r["width_l0"]) == width}
+                out.append(f"| {layout} | {rho_min} | " + " | ".join(
+                    f"{100 * float(sel[round(b, 6)][f'error_{measure}']):+.2f} %"
+                    for b in BOXES) + " |")
+        out.append("")
+    spread = max(abs(float(a[f"error_{k}"]) - float(b[f"error_{k}"])) for k in MEASURES
+                 for a in rows for b in rows
+                 if (a["layout"], float(a["rho_min"]), float(a["box_l0"])) ==
+                 (b["layout"], float(b["rho_min"]), float(b["box_l0"])))
+    out.append(f"Largest difference between the widths 40, 80 and 160 l0: {100 * spread:.2g} %.")
+    return "\n".join(out)
+
+
+def main(argv=None):
+    import csv
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--table", action="store_true",
+                    help="print the tables of the committed CSV (runs nothing)")
+    a = ap.parse_args(argv)
+    if a.table:
+        path = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
+                    "figures") / "force_balance_over_grains.csv"
+        with open(path, newline="") as fh:
+            print(table(list(csv.DictReader(fh))))
+        return
+    rows, paths = study(a.out)
+    print(table(rows))
     for p in paths:
         print(p)
 

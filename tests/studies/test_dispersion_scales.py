@@ -1,0 +1,124 @@
+"""The dispersion study at the seed's scales and at the matched scale
+(``fvdem_studies.dispersion.scales``; docs/studies/dispersion.md, "Scales")."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fvdem
+from fvdem_studies.dispersion import inflow
+from fvdem_studies.dispersion import scales as S
+
+CASE = Path(__file__).resolve().parents[2] / "cases" / "dispersion"
+
+
+def test_a_scale_is_the_case_at_another_froude_number():
+    """l0 = (81 K^2 mu^2 Fr / (rho_p^2 g))^(1/3) (seed eq. 2.17): the grain radius is l0 at
+    every scale, and d = 100 um is Fr = (100 um / 41.87 um)^3 = 13.6."""
+    base = S.scales(CASE)
+    assert base["d"] == pytest.approx(2 * 2.0934e-5, rel=1e-4)
+    for d in (S.MATCHED_D, S.SIMPLE_D):
+        sc = S.scales(CASE, d)
+        assert sc["d"] == pytest.approx(d, rel=1e-12)
+        assert sc["l0"] == pytest.approx(d / 2, rel=1e-12)
+        assert sc["fr"] == pytest.approx((d / base["d"]) ** 3, rel=1e-12)
+        assert sc["U0"] / base["U0"] == pytest.approx((d / base["d"]) ** 2, rel=1e-12)
+
+
+def test_the_darcy_flow_through_the_medium_is_the_same_in_u0_at_every_scale():
+    """Steady Darcy flow is scale-free in the seed's units, so the matched scale keeps the
+    case's flow mapping (4.1572 U0) without a new Darcy solve."""
+    q1 = inflow(CASE)
+    # inflow() is in the case's own U0; the run at the matched scale reads its U0
+    q2 = inflow(CASE, S.scale_overrides(CASE, S.MATCHED_D)) * S.scales(CASE)["U0"] / \
+        S.scales(CASE, S.MATCHED_D)["U0"]
+    assert q1 == pytest.approx(4.1572, rel=2e-5)
+    assert q2 == pytest.approx(q1, rel=1e-9)
+    case = fvdem.load_case(CASE, {**S.scale_overrides(CASE, S.MATCHED_D),
+                                  "fluid.model": "simple",
+                                  "fluid.boundaries.bottom": {"velocity": [0.0, 4.1572]}})
+    v = case.fluid.boundaries["bottom"].value
+    assert np.ravel(v)[-1] == pytest.approx(4.1572 * S.scales(CASE, S.MATCHED_D)["U0"],
+                                            rel=1e-12)
+
+
+def test_similar_inflow_gives_a_lone_4mm_grain_the_lift_of_a_42um_grain():
+    """The seed's SIMPLE drive is not given: the 4 mm run gets the inflow at which the
+    closure (eps = 1: Schiller-Naumann) gives a lone grain the drag / weight that the
+    case's inflow gives a 42 um grain (0.434; Stokes x (1 + 0.15 Re^0.687) at Re = 0.17)."""
+    base, big = S.scales(CASE), S.scales(CASE, S.SIMPLE_D)
+    u_small = 4.1572 * base["U0"]
+    re = 1.205 * u_small * base["d"] / 1.8e-5
+    stokes = 18 * 1.8e-5 * u_small / (2700 * 9.81 * base["d"] ** 2)
+    lift = S.lone_grain_lift(u_small, base["d"], 2700.0)
+    assert lift == pytest.approx(stokes * (1 + 0.15 * re**0.687), rel=1e-9)
+    assert lift == pytest.approx(0.434, abs=1e-3)
+    u = S.similar_inflow(CASE, 4.1572, S.SIMPLE_D) * big["U0"]
+    assert S.lone_grain_lift(u, S.SIMPLE_D, 2700.0) == pytest.approx(lift, rel=1e-9)
+    assert u == pytest.approx(10.88, abs=0.01)        # C_D = 0.43 there (Re ~ 2900)
+
+
+def test_the_runs_are_the_case_with_scale_and_coupling_overrides():
+    runs = S.sweep_runs(CASE, (2010,))
+    assert set(runs) == {f"scales-{n}-2010" for n in S.RUNS}
+    seed = runs["scales-darcy-seed-2010"]
+    assert set(seed) == {"fluid.model", "particles.region"}
+    m = runs["scales-simple-matched-2010"]
+    tau = S.scales(CASE, S.MATCHED_D)["tau"]
+    assert m["fluid.darcy.fr"] == pytest.approx(13.625, rel=1e-4)
+    assert m["fluid.simple.ramp_time"] == pytest.approx(2 * tau, rel=1e-12)
+    assert m["fluid.simple.coupling.void_fraction"] == "smoothed"
+    assert m["fluid.simple.coupling.slip"] == "undisturbed"
+    assert "fluid.simple.coupling.void_fraction" not in runs["scales-simple-matched-cell-2010"]
+    big = runs["scales-simple-seed-2010"]
+    assert big["contact.stiffness"] * (np.pi / 6 * 0.004**3 * 2700 * 9.81 / 0.002) == \
+        pytest.approx(6400.0, rel=1e-9)
+
+
+def _lone_grain(tmp_path, overrides):
+    """F_y / W of one grain held at the middle of the case's box (no medium) in the case's
+    inflow (4.1572 U0), after 40 gas steps of 0.2 tau (steady)."""
+    import tomllib
+
+    import tomli_w
+    raw = tomllib.loads((CASE / "case.toml").read_text())
+    raw["particles"].pop("file")
+    raw["particles"]["region"] = [{"fill": "square", "box": [70.9, 59.0, 73.1, 61.0]}]
+    raw.pop("compare")
+    d = tmp_path / "lone"
+    d.mkdir(exist_ok=True)
+    (d / "case.toml").write_text(tomli_w.dumps(raw))
+    case = fvdem.load_case(d, {"fluid.boundaries.bottom": {"velocity": [0.0, 4.1572]},
+                               **overrides})
+    sim = fvdem.Simulation(case, write=False)
+    p = sim.particles
+    assert p.n == 1
+    tau = S.scales(d, S.MATCHED_D)["tau"] if "fluid.darcy.fr" in overrides else \
+        S.scales(d)["tau"]
+    for k in range(40):
+        sim.fluid.advance(p, 0.2 * tau, k * 0.2 * tau)
+    return float(sim.fluid.grain_forces(p)[0, 1] / (p.mass[0] * 9.81))
+
+
+def test_at_the_matched_scale_the_smoothed_coupling_gives_a_lone_grain_its_drag(tmp_path):
+    """Why the matched scale and its coupling (docs/studies/dispersion.md, "Scales"): a lone
+    100 um grain in the case's inflow (Re = 2.3) gets, with smoothed / undisturbed, the
+    closure's drag at the inflow within 6 % (docs/coupling.md: +3 % at Re = 1-10, Wen-Yu's
+    eps^-2.7 at the kernel's solid fraction included); with the seed's cell coupling a
+    fraction of it (its own cell's slowed gas). Darcy's force is the cut-off's, the same
+    F/W at every scale (1.15 at 4 U0, here 4.16 U0). Measured: closure 0.525 W, smoothed
+    0.545, cell 0.284, Darcy 1.197 at both scales."""
+    ov = S.scale_overrides(CASE, S.MATCHED_D)
+    u = 4.1572 * S.scales(CASE, S.MATCHED_D)["U0"]
+    closure = S.lone_grain_lift(u, S.MATCHED_D, 2700.0)
+    f = {name: _lone_grain(tmp_path, {**ov, "fluid.model": "simple", **extra})
+         for name, extra in (("cell", {}), ("smoothed", S.SMOOTHED))}
+    darcy = _lone_grain(tmp_path, {**ov, "fluid.model": "darcy"})
+    seed_darcy = _lone_grain(tmp_path, {"fluid.model": "darcy"})
+    print(f"lone 100 um grain, F/W: closure {closure:.4f}, SIMPLE cell {f['cell']:.4f}, "
+          f"smoothed {f['smoothed']:.4f}; Darcy {darcy:.4f} (42 um: {seed_darcy:.4f})")
+    assert f["smoothed"] == pytest.approx(closure, rel=0.06)
+    assert f["cell"] < 0.6 * closure
+    assert darcy == pytest.approx(seed_darcy, rel=1e-6)
+    assert darcy > 2 * closure
