@@ -105,13 +105,35 @@ def study(case_dir="cases/simple-falling-layer", out=None, start=0.03, until=0.1
     return {"results": res, "paths": paths}
 
 
+def table(rows) -> str:
+    """Markdown from the CSV rows (a row per column): per option the upward superficial gas
+    velocity in the left and right wall columns, the middle half, and wall - middle."""
+    out = ["| grain_velocity | left wall column (m/s) | right wall column (m/s) | middle half "
+           "(m/s) | wall - middle (m/s) |", "|---|---|---|---|---|"]
+    for o in OPTIONS:
+        q = np.array([float(r[f"q_{o.replace('-', '_')}"]) for r in rows])
+        mid = q[len(q) // 4: len(q) - len(q) // 4].mean()
+        out.append(f"| {o} | {q[0]:.4f} | {q[-1]:.4f} | {mid:.4f} | "
+                   f"{0.5 * (q[0] + q[-1]) - mid:.4f} |")
+    return "\n".join(out)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--table", action="store_true",
+                    help="print the table of the committed CSV (runs nothing)")
     ap.add_argument("case", nargs="?", default="cases/simple-falling-layer")
     ap.add_argument("--start", type=float, default=0.03)
     ap.add_argument("--until", type=float, default=0.15)
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
+    if a.table:
+        import csv
+        path = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
+                    "figures") / "falling_layer_wall_currents.csv"
+        with open(path, newline="") as fh:
+            print(table(list(csv.DictReader(fh))))
+        return
     r = study(a.case, a.out, a.start, a.until)
     for o, m in r["results"].items():
         print(f"grain_velocity = {o:12s}: wall columns {m['wall']:.4g} m/s, middle "
