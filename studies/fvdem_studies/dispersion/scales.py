@@ -139,6 +139,30 @@ def sweep_runs(case_dir, totals=(2010,), names=tuple(RUNS), overrides=None) -> d
     return out
 
 
+def drive(run_dir):
+    """Means over the second half of a run: of its probes ``dp`` (Pa, bottom - top at
+    mid-width) and ``flux_mid`` over the width (m/s, through mid-height), and over its
+    outputs of the vertical gas force on the mobile grains over their weight."""
+    import fvdem
+    r = fvdem.read(run_dir)
+    case = fvdem.load_case(run_dir)
+    pr = r.series("probes")
+    t = np.asarray(pr["time"], float)
+    late = t >= 0.5 * t[-1]
+    lx = case.domain.size[0]
+    times = np.asarray(r.times, float)
+    lift = []
+    for k in np.flatnonzero(times >= 0.5 * times[-1]):
+        p = r.particles(int(k))
+        free = ~np.asarray(p["fixed"], bool)
+        w = np.sum(4.0 / 3.0 * np.pi * np.asarray(p["radius"])[free] ** 3) * \
+            case.particles.density * 9.81
+        lift.append(float(np.asarray(p["fluid_force"])[free, 1].sum() / w))
+    return {"dp_Pa": float(np.mean(np.asarray(pr["dp"], float)[late])),
+            "flux_m_s": float(np.mean(np.asarray(pr["flux_mid"], float)[late])) / lx,
+            "force_over_weight": float(np.mean(lift))}
+
+
 def study(case_dir, totals=(2010,), names=tuple(RUNS), out=None, overrides=None, workers=1,
           progress=True):
     """Run :func:`sweep_runs` as one sweep, measure every run
@@ -165,7 +189,8 @@ def study(case_dir, totals=(2010,), names=tuple(RUNS), out=None, overrides=None,
                      if RUNS[name][0] == "simple" else "",
                      "slip": ov.get("fluid.simple.coupling.slip", "cell")
                      if RUNS[name][0] == "simple" else "",
-                     **m["summary"], "wall_s": wall[run]})
+                     **m["summary"], **(dr := drive(case_dir / "sweep" / run)),
+                     "flux_U0": dr["flux_m_s"] / d["U0"], "wall_s": wall[run]})
         prof += [{"run": name, "total": int(total), **r} for r in m["profile"]]
     paths = [write_table(out / "dispersion_scales.csv", rows),
              write_table(out / "dispersion_scales_profiles.csv", prof)]
@@ -188,7 +213,7 @@ def figure(res, total, path):
             y = [r["y0_d"] for r in m["profile"]] + [m["profile"][-1]["y1_d"]]
             ax.stairs([r["cumulative"] for r in m["profile"]], y, color=col, ls=ls, lw=1.4,
                       label=f"{name} ({m['summary']['first_exits']} exited, "
-                            f"stop {m['summary']['t_end_tau']:.3g} tau)")
+                            f"stop {1e3 * m['summary']['t_end']:.3g} ms)")
         ax.set_xlabel("y (grain diameters)")
         ax.set_ylabel("grains exited once, at y or higher")
         ax.set_title(f"{total} grains: {title}", fontsize=8)
@@ -206,16 +231,20 @@ def table(rows) -> str:
     """Markdown: a row per run (grains, d, inflow, coupling, stop, exits) and the
     SIMPLE / Darcy ratio of the exits of each pair (:data:`PAIRS`)."""
     by = {(r["run"], int(r["total"])): r for r in rows}
-    out = ["| grains | run | d | inflow (m/s) | SIMPLE coupling | stop (tau) | exited once "
-           "| fraction of the mobile | median height (d) | wall (s) |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+    out = ["| grains | run | d | inflow (m/s) | SIMPLE coupling | stop (ms) | stop (tau) "
+           "| exited once | fraction of the mobile | median height (d) | dp (Pa) "
+           "| flow (U0) | gas force on the mobile / their weight | wall (s) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for (name, total), r in by.items():
         coup = f"{r['coupling']} / {r['slip']}" if r["coupling"] else ""
         u = float(r["inflow_m_s"])
         out.append(f"| {total} | {name} | {float(r['d_m']) * 1e6:.4g} um | "
-                   f"{'' if u != u else f'{u:.4g}'} | {coup} | {float(r['t_end_tau']):.4g} | "
+                   f"{'' if u != u else f'{u:.4g}'} | {coup} | {1e3 * float(r['t_end']):.3g} | "
+                   f"{float(r['t_end_tau']):.4g} | "
                    f"{r['first_exits']} | {float(r['exited_fraction']):.3f} | "
-                   f"{float(r['median_height_d']):.3g} | {float(r['wall_s']):.0f} |")
+                   f"{float(r['median_height_d']):.3g} | {float(r['dp_Pa']):.4g} | "
+                   f"{float(r['flux_U0']):.3g} | {float(r['force_over_weight']):.3g} | "
+                   f"{float(r['wall_s']):.0f} |")
     out += ["", "| grains | pairing | Darcy | SIMPLE | SIMPLE / Darcy |", "|---|---|---|---|---|"]
     for total in sorted({t for _, t in by}):
         for label, a, b in PAIRS:
