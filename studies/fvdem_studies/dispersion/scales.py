@@ -18,7 +18,9 @@ end time and outputs in the new tau), :data:`RUNS` the study's runs:
   d = 100 um (grain Reynolds number ~2 at the inflow: the regime where docs/coupling.md's
   dilute recipe, ``void_fraction = "smoothed"``, ``slip = "undisturbed"``, holds), SIMPLE
   before (cell, cell) and after (smoothed, undisturbed), at the case's flow mapping
-  (the Darcy flow through the fixed medium in U0, scale-free).
+  (the Darcy flow through the fixed medium in U0, scale-free);
+* ``simple-matched-bed``: the same with docs/coupling.md's bed recipe (smoothed, cell
+  slip): the undisturbed slip is for the dilute mobile grains, not for the clusters.
 
 ``python -m fvdem_studies.dispersion.scales cases/dispersion [--totals 2010]`` runs them as
 one sweep (``CASE/sweep/scales-<run>-<total>/``) and writes ``dispersion_scales.csv``,
@@ -51,7 +53,9 @@ RUNS = {"darcy-seed": ("darcy", None, {}),
         "simple-seed": ("simple", SIMPLE_D, {}),
         "darcy-matched": ("darcy", MATCHED_D, {}),
         "simple-matched-cell": ("simple", MATCHED_D, {}),
-        "simple-matched": ("simple", MATCHED_D, SMOOTHED)}
+        "simple-matched": ("simple", MATCHED_D, SMOOTHED),
+        "simple-matched-bed": ("simple", MATCHED_D, {**SMOOTHED,
+                                                     "fluid.simple.coupling.slip": "cell"})}
 RAMP_TAU, END_TAU, OUTPUT_TAU, CHECKPOINT_TAU = 2.0, 600.0, 2.0, 10.0
 
 
@@ -203,7 +207,7 @@ def figure(res, total, path):
     (SIMPLE with the cell coupling) and after (smoothed, undisturbed); Darcy and SIMPLE on
     one plot, cumulative counts against y."""
     from fvdem_studies import plots
-    fig, axes = plots.figure(3, 3.8, 0.85)
+    fig, axes = plots.figure(len(PAIRS), 3.8, 0.85)
     for ax, (title, *names) in zip(axes[0], PAIRS):
         for name in names:
             m = res.get((name, total))
@@ -224,12 +228,26 @@ def figure(res, total, path):
 #: the pairs of the figure and the table: (label, Darcy run, SIMPLE run)
 PAIRS = (("seed's scales: Darcy 42 um, SIMPLE 4 mm", "darcy-seed", "simple-seed"),
          ("100 um, before: SIMPLE cell / cell", "darcy-matched", "simple-matched-cell"),
-         ("100 um, after: SIMPLE smoothed / undisturbed", "darcy-matched", "simple-matched"))
+         ("100 um, after: SIMPLE smoothed / undisturbed", "darcy-matched", "simple-matched"),
+         ("100 um, SIMPLE smoothed / cell (the bed recipe)", "darcy-matched",
+          "simple-matched-bed"))
 
 
-def table(rows) -> str:
-    """Markdown: a row per run (grains, d, inflow, coupling, stop, exits) and the
-    SIMPLE / Darcy ratio of the exits of each pair (:data:`PAIRS`)."""
+def shape_gap(profiles, a, b, total) -> float:
+    """Largest difference between two runs' cumulative profiles (``profiles`` rows of the
+    profiles CSV), each divided by its number of exited grains."""
+    def cum(run):
+        c = np.array([float(r["cumulative"]) for r in profiles
+                      if r["run"] == run and int(r["total"]) == total])
+        return c / c[0] if c.size and c[0] > 0 else c
+    ca, cb = cum(a), cum(b)
+    return float(np.abs(ca - cb).max()) if ca.size == cb.size and ca.size else float("nan")
+
+
+def table(rows, profiles=()) -> str:
+    """Markdown: a row per run (grains, d, inflow, coupling, stop, exits, drive) and per
+    pair (:data:`PAIRS`) the SIMPLE / Darcy ratio of the exits and, with ``profiles``,
+    :func:`shape_gap`."""
     by = {(r["run"], int(r["total"])): r for r in rows}
     out = ["| grains | run | d | inflow (m/s) | SIMPLE coupling | stop (ms) | stop (tau) "
            "| exited once | fraction of the mobile | median height (d) | dp (Pa) "
@@ -245,12 +263,15 @@ def table(rows) -> str:
                    f"{float(r['median_height_d']):.3g} | {float(r['dp_Pa']):.4g} | "
                    f"{float(r['flux_U0']):.3g} | {float(r['force_over_weight']):.3g} | "
                    f"{float(r['wall_s']):.0f} |")
-    out += ["", "| grains | pairing | Darcy | SIMPLE | SIMPLE / Darcy |", "|---|---|---|---|---|"]
+    out += ["", "| grains | pairing | Darcy | SIMPLE | SIMPLE / Darcy | largest gap of the "
+            "normalised cumulative curves |", "|---|---|---|---|---|---|"]
     for total in sorted({t for _, t in by}):
         for label, a, b in PAIRS:
             if (a, total) in by and (b, total) in by:
                 na, nb = int(by[(a, total)]["first_exits"]), int(by[(b, total)]["first_exits"])
-                out.append(f"| {total} | {label} | {na} | {nb} | {nb / na:.2f} |")
+                gap = shape_gap(profiles, a, b, total)
+                out.append(f"| {total} | {label} | {na} | {nb} | {nb / na:.2f} | "
+                           f"{'' if gap != gap else f'{gap:.3f}'} |")
     return "\n".join(out)
 
 
@@ -266,10 +287,11 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.table:
         import csv
-        path = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
-                    "figures") / "dispersion_scales.csv"
-        with open(path, newline="") as fh:
-            print(table(list(csv.DictReader(fh))))
+        folder = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
+                      "figures")
+        with open(folder / "dispersion_scales.csv", newline="") as fh, \
+                open(folder / "dispersion_scales_profiles.csv", newline="") as fp:
+            print(table(list(csv.DictReader(fh)), list(csv.DictReader(fp))))
         return
     r = study(a.case, tuple(int(t) for t in a.totals.split(",")), tuple(a.runs.split(",")),
               a.out, workers=a.workers)
