@@ -71,7 +71,16 @@ COUPLINGS = {
     "smoothed": {"fluid.simple.coupling.void_fraction": "smoothed",
                  "fluid.simple.coupling.slip": "undisturbed"},
     "smoothed-cell-slip": {"fluid.simple.coupling.void_fraction": "smoothed"},
+    # the viscous gas (model A stress, docs/simple.md) with the viscous self-induced estimate
+    "viscous-smoothed": {"fluid.simple.viscous": True,
+                         "fluid.simple.coupling.void_fraction": "smoothed",
+                         "fluid.simple.coupling.slip": "undisturbed"},
+    "viscous-smoothed-cell-slip": {"fluid.simple.viscous": True,
+                                   "fluid.simple.coupling.void_fraction": "smoothed"},
+    "viscous-cell": {"fluid.simple.viscous": True},
 }
+#: the couplings measured when --coupling is not given (the tables of docs/coupling.md)
+DEFAULT_COUPLINGS = ("cell", "smoothed", "smoothed-cell-slip", "viscous-smoothed")
 
 
 def schiller_naumann(re):
@@ -155,12 +164,12 @@ def permeability(cell, overrides, fraction=0.14):
     return kappa, kappa / carman_kozeny(eps3, d), (nx, ny)
 
 
-def lone_table(name, ov, reynolds, res, quick):
+def lone_table(name, ov, reynolds, res, quick, cells=CELLS):
     """The lone-grain table of one coupling: CSV (unless quick) and Markdown."""
     rows = []
     for re in reynolds:
         row = {"Re": re}
-        for cell in CELLS:
+        for cell in cells:
             ratio, change = lone_grain(cell, re, ov)
             row[f"{cell:g}d"] = round(ratio, 4)
             row[f"change_{cell:g}d"] = f"{change:.1e}"
@@ -168,10 +177,11 @@ def lone_table(name, ov, reynolds, res, quick):
     if not quick:
         write_table(res / f"coupling_mesh_{name}.csv", rows)
     print(f"\nLone grain, coupling = {name}: F / F_SN(U) (d = 1 mm, Wen-Yu)\n")
-    print("| Re | " + " | ".join(f"{c:g} d" for c in CELLS) + " |")
-    print("|---|" + "---|" * len(CELLS))
+    print("| Re | " + " | ".join(f"{c:g} d" for c in cells) + " |")
+    print("|---|" + "---|" * len(cells))
     for r in rows:
-        print(f"| {r['Re']:g} | " + " | ".join(f"{r[f'{c:g}d']:.3f}" for c in CELLS) + " |")
+        print(f"| {r['Re']:g} | " + " | ".join(f"{r[f'{c:g}d']:.3f}" for c in cells) + " |",
+              flush=True)
 
 
 
@@ -255,13 +265,17 @@ def permeability_table(name, ov, res):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--coupling", nargs="+", default=list(COUPLINGS), choices=list(COUPLINGS))
+    ap.add_argument("--coupling", nargs="+", default=list(DEFAULT_COUPLINGS),
+                    choices=list(COUPLINGS))
+    ap.add_argument("--re", nargs="+", type=float, help="Reynolds numbers of the lone grain")
+    ap.add_argument("--cells", nargs="+", type=float, help="cell sizes / d of the lone grain")
     ap.add_argument("--quick", action="store_true", help="Re 1 and 50 only, no permeability")
     ap.add_argument("--only", choices=("lone", "permeability", "response", "cost"),
                     help="one of the two measurements (default: both)")
     a = ap.parse_args(argv)
     res = ROOT / "benchmarks" / "results"
-    reynolds = (1.0, 50.0) if a.quick else REYNOLDS
+    reynolds = tuple(a.re) if a.re else (1.0, 50.0) if a.quick else REYNOLDS
+    cells = tuple(a.cells) if a.cells else CELLS
     if a.only == "response":
         return inviscid_response()
     if a.only == "cost":
@@ -269,7 +283,7 @@ def main(argv=None):
     for name in a.coupling:
         ov = COUPLINGS[name]
         if a.only != "permeability":
-            lone_table(name, ov, reynolds, res, a.quick)
+            lone_table(name, ov, reynolds, res, a.quick or bool(a.re or a.cells), cells)
         if a.quick or a.only == "lone":
             continue
         permeability_table(name, ov, res)

@@ -76,7 +76,8 @@ class SimpleFluid(SimpleOutput, FluidModel):
         self.ex = exchange(self.grid, self.depth, self.gas.xsolved, self.gas.ysolved,
                            self.mapping, self.mean_diameter, o.min_void_fraction, o.drag,
                            o.viscosity, o.density, grav, pside,
-                           width if not FACTORISED else None, o.coupling.slip)
+                           width if not FACTORISED else None, o.coupling.slip,
+                           viscous=viscous)
         self._deposit(particles)
         self._solid_prev = self.solid2.copy()
         self._pos_prev = particles.position.copy()
@@ -285,12 +286,6 @@ class SimpleFluid(SimpleOutput, FluidModel):
                             "needs a pressure or \"outflow\" face for the SIMPLE model (an "
                             "incompressible gas in a closed box cannot take a changing inflow)")
         viscous = bool(getattr(fl.options, "viscous", False))
-        coupling = getattr(fl.options, "coupling", None)
-        if viscous and getattr(coupling, "slip", "cell") == "undisturbed":
-            problems.append(f"{case.file}: 'fluid.simple.coupling.slip' = \"undisturbed\" is "
-                            "the inviscid gas's self-induced velocity estimate and does not "
-                            "hold with 'fluid.simple.viscous' = true (allowed there: \"cell\"; "
-                            "docs/coupling.md)")
         for side, b in fl.boundaries.items():
             walls = {p.kind for p in getattr(b, "patches", ())} & {"no-slip", "wall_velocity"}
             if walls and not viscous:

@@ -31,7 +31,7 @@ from fvdem.coupling.kernels import MAPPING_CODES, cell_void_fraction
 from fvdem.coupling.voidfraction import ExactAreaDeposition
 from fvdem.grid.operators import mean_c2f
 from fvdem.models.simple.exchange import kernels as K
-from fvdem.coupling import smoothing
+from fvdem.coupling import selfinduced, smoothing
 from fvdem.coupling.smoothing import KernelDeposition
 
 PHI_MAX = 0.9  # cap of the cell solid fraction (reached only by overlaps or depth < d)
@@ -62,11 +62,13 @@ class GrainExchange:
     width : None (the seed's exact disc-cell areas) or the bandwidth of the Gaussian
         kernel, m (:class:`fvdem.coupling.smoothing.KernelDeposition`).
     slip : "cell" (the slip seen) or "undisturbed" (:mod:`fvdem.coupling.smoothing`).
+    viscous : the gas is viscous: the undisturbed slip from the viscous response
+        (:mod:`fvdem.coupling.selfinduced`) instead of the inviscid one.
     """
 
     def __init__(self, grid, depth, xsolved, ysolved, mapping, mean_diameter, min_void, drag,
                  mu, rho, gravity=(0.0, 0.0), pressures=(np.nan,) * 4, width=None,
-                 slip="cell"):
+                 slip="cell", viscous=False):
         self.grid, self.depth = grid, float(depth)
         self.mapping, self.mean_diameter, self.min_void = mapping, mean_diameter, min_void
         self.closure, self.code = dragmod.get_closure(drag), dragmod.closure_code(drag)
@@ -82,6 +84,9 @@ class GrainExchange:
             raise ValueError("slip = 'undisturbed' needs a built-in drag closure")
         self.selfc = smoothing.self_coefficient(rho, depth) if slip == "undisturbed" else 0.0
         self.s2 = np.zeros((0, 2))
+        self.viscous = bool(viscous) and slip == "undisturbed"
+        self.cap = selfinduced.VISCOUS_SLIP_CAP if self.viscous else smoothing.SLIP_CAP
+        self._vtab = None
         self.kind_x, self.kind_y = face_kinds(xsolved, 0), face_kinds(ysolved, 1)
         self.vface = grid.cell_area * self.depth
         self.k = None
@@ -95,6 +100,26 @@ class GrainExchange:
         cell_void_fraction(np.ascontiguousarray(solid2, dtype=float), self.grid.cell_area,
                            self._map_code, self._slab, self.min_void, out)
         return out
+
+    @property
+    def vtab(self):
+        """The viscous self-induced factor's table
+        (:func:`fvdem.coupling.selfinduced.factor_table`) for the kernel's mean variance
+        on this mesh, built once; an empty (2, 0) array for the inviscid estimate."""
+        if self._vtab is None:
+            g = self.grid
+            if not self.viscous:
+                self._vtab = np.zeros((2, 0))
+            else:
+                filt = getattr(self, "filt", None)   # the factorised kernel: + CIC's h^2/6
+                sig = getattr(self.dep, "sigma", None) if filt is None else filt.sigma
+                if sig is None:                      # the disc with the cell void fraction
+                    s2x = s2y = (0.5 * self.mean_diameter) ** 2 / 4.0
+                else:
+                    s2x = sig**2 + (g.dx**2 / 6.0 if filt is not None else 0.0)
+                    s2y = sig**2 + (g.dy**2 / 6.0 if filt is not None else 0.0)
+                self._vtab = selfinduced.factor_table(s2x, s2y, g.dx, g.dy, g.lx, g.ly)
+        return self._vtab
 
     def overlaps(self, position, radius):
         """Grain-major CSR ``(indptr, cells, areas)`` of the discs' exact cell overlaps."""
@@ -157,7 +182,7 @@ class GrainExchange:
                         self.phiy.ravel(), u, v, self.up, self.eps_p, self.d_p, self.vol_p,
                         code, self.mu, self.rho, self.k, self.vg, kx.ravel(), sx.ravel(),
                         ky.ravel(), sy.ravel(), self.selfc, self.s2, g.dx**2, g.dy**2,
-                        g.lx, g.ly, smoothing.SLIP_CAP)
+                        g.lx, g.ly, self.cap, self.vtab)
         return kx, sx, ky, sy, self.phix, self.phiy, self.phic
 
     def pressure_gradients(self, P):

@@ -98,7 +98,7 @@ class FilteredExchange(GrainExchange):
             if self.code >= 0:
                 K.grain_drag(self.vg, self.up, self.eps_p, self.d_p, self.vol_p, self.code,
                              self.mu, self.rho, self.selfc, self.s2, g.dx**2, g.dy**2, g.lx,
-                             g.ly, smoothing.SLIP_CAP, self.k)
+                             g.ly, self.cap, self.vtab, self.k)
             else:
                 slip = np.hypot(*(self.vg - self.up).T)
                 self.k = self.closure(self.eps_p, slip, self.d_p, self.mu, self.rho) * self.vol_p

@@ -122,8 +122,24 @@ def _spread(ptr, face, w, r, c, fkind, phi_face, k, up, kf, sf):
 
 
 @nb.njit(**JIT)
+def viscous_tau(vtab, row, R):
+    """The viscous factor ``tau(R)`` of :mod:`fvdem.coupling.selfinduced` from row ``row``
+    of its table ``vtab`` (``[log R_0, d log R, tau_0 ..]``): linear in ``log R``, 1 above
+    the table (the inviscid limit), proportional to ``R`` below it (Stokes: ``du`` ~ ``F``)."""
+    n = vtab.shape[1] - 2
+    x = (math.log(R) - vtab[row, 0]) / vtab[row, 1]
+    if x >= n - 1:
+        return 1.0
+    if x <= 0.0:
+        return vtab[row, 2] * R / math.exp(vtab[row, 0])
+    i = int(x)
+    t = x - i
+    return (1.0 - t) * vtab[row, 2 + i] + t * vtab[row, 3 + i]
+
+
+@nb.njit(**JIT)
 def undisturbed_slip(code, eps, slip, sx, sy, d, vol, mu, rho, selfc, s2x, s2y, hx2, hy2, lx,
-                     ly, cap):
+                     ly, cap, vtab):
     """Undisturbed slip of one grain from the slip it sees, and its drag ``k`` (kg/s).
 
     The gas's linear inviscid response at the grain to the grain's own force ``k s``
@@ -135,6 +151,13 @@ def undisturbed_slip(code, eps, slip, sx, sy, d, vol, mu, rho, selfc, s2x, s2y, 
     S / L`` with ``L`` the box's width across the slip (``lx``, ``ly``), so ``s = slip +
     a k(s)``, solved by fixed-point iteration (k grows slower than s) and capped at
     ``cap`` times ``slip``.
+
+    The viscous gas (``vtab`` the table of :func:`fvdem.coupling.selfinduced.factor_table`,
+    shape (2, n + 2); an empty one: the inviscid gas): ``a`` is multiplied by the factor
+    ``tau(R)``, ``R = rho s S / mu`` (:func:`viscous_tau`, rows blended by the slip's
+    direction cosines squared), and ``s - slip - a(s) k(s) = 0`` is solved on ``[slip,
+    cap slip]`` by the Illinois variant of regula falsi (``lambda = a k / s`` may be
+    close to 1 there, where a fixed-point iteration crawls).
     Returns ``(s, k(s))``.
     """
     k = gamma_drag(code, eps, slip, d, mu, rho) * vol
@@ -145,6 +168,9 @@ def undisturbed_slip(code, eps, slip, sx, sy, d, vol, mu, rho, selfc, s2x, s2y, 
     big_s = math.sqrt(2.0 * s2 + (hx2 * ey * ey + hy2 * ex * ex) / 6.0)
     width = 1.0 / (abs(ey) / lx + abs(ex) / ly)
     a = selfc / big_s * max(1.0 - math.sqrt(2.0 * math.pi) * big_s / width, 0.0)
+    if vtab.shape[1] > 0:
+        return _viscous_root(code, eps, slip, d, vol, mu, rho, a, big_s, ex * ex, ey * ey,
+                             cap, vtab)
     s = slip
     for _ in range(100):
         s_new = min(slip + a * k, cap * slip)
@@ -157,8 +183,42 @@ def undisturbed_slip(code, eps, slip, sx, sy, d, vol, mu, rho, selfc, s2x, s2y, 
 
 
 @nb.njit(**JIT)
+def _viscous_excess(code, eps, slip, s, d, vol, mu, rho, a, big_s, wx, wy, vtab):
+    """``(g, k)``: ``g = s - slip - a tau(R(s)) k(s)`` of :func:`undisturbed_slip`."""
+    R = rho * s * big_s / mu
+    tau = wx * viscous_tau(vtab, 0, R) + wy * viscous_tau(vtab, 1, R)
+    k = gamma_drag(code, eps, s, d, mu, rho) * vol
+    return s - slip - a * tau * k, k
+
+
+@nb.njit(**JIT)
+def _viscous_root(code, eps, slip, d, vol, mu, rho, a, big_s, wx, wy, cap, vtab):
+    """The viscous branch of :func:`undisturbed_slip`: Illinois regula falsi on
+    ``[slip, cap slip]``; ``cap slip`` where no root lies below it."""
+    lo, hi = slip, cap * slip
+    glo, klo = _viscous_excess(code, eps, slip, lo, d, vol, mu, rho, a, big_s, wx, wy, vtab)
+    ghi, khi = _viscous_excess(code, eps, slip, hi, d, vol, mu, rho, a, big_s, wx, wy, vtab)
+    if ghi <= 0.0:
+        return hi, khi
+    if glo >= 0.0:
+        return lo, klo
+    s, k = hi, khi
+    for _ in range(200):
+        s = hi - ghi * (hi - lo) / (ghi - glo)
+        g, k = _viscous_excess(code, eps, slip, s, d, vol, mu, rho, a, big_s, wx, wy, vtab)
+        if abs(g) <= 1e-14 * s or abs(hi - lo) <= 1e-14 * s:
+            break
+        if g * ghi < 0.0:
+            lo, glo = hi, ghi
+        else:
+            glo *= 0.5
+        hi, ghi = s, g
+    return s, k
+
+
+@nb.njit(**JIT)
 def drag_exchange(x, y, fkx, fky, phix, phiy, u, v, up, eps_p, d_p, vol_p, code, mu, rho, k,
-                  vg, kx, sx, ky, sy, selfc, s2, hx2, hy2, lx, ly, cap):
+                  vg, kx, sx, ky, sy, selfc, s2, hx2, hy2, lx, ly, cap, vtab):
     """Drag of every grain and its lumped implicit share on the faces (seed 2.2.2).
 
     ``x``, ``y``: the entry tuples of :func:`half_entries` of both axes; ``fkx``,
@@ -169,18 +229,20 @@ def drag_exchange(x, y, fkx, fky, phix, phiy, u, v, up, eps_p, d_p, vol_p, code,
     is the undisturbed one (:func:`undisturbed_slip`; ``s2`` (N, 2) the kernel variance
     of every grain along x and y, m^2) and ``k_p`` is scaled by undisturbed / seen slip,
     so that the force ``k_p (vg - up)`` is the closure's at the undisturbed slip, along
-    the seen one.
+    the seen one (``vtab``: the viscous gas's table, :func:`undisturbed_slip`).
     """
     gather(x[0], x[1], x[3], x[4], u, vg[:, 0])
     gather(y[0], y[1], y[3], y[4], v, vg[:, 1])
     if code >= 0:
-        grain_drag(vg, up, eps_p, d_p, vol_p, code, mu, rho, selfc, s2, hx2, hy2, lx, ly, cap, k)
+        grain_drag(vg, up, eps_p, d_p, vol_p, code, mu, rho, selfc, s2, hx2, hy2, lx, ly, cap,
+                   vtab, k)
     _spread(x[0], x[1], x[3], x[4], x[5], fkx, phix, k, up[:, 0], kx, sx)
     _spread(y[0], y[1], y[3], y[4], y[5], fky, phiy, k, up[:, 1], ky, sy)
 
 
 @nb.njit(**JIT)
-def grain_drag(vg, up, eps_p, d_p, vol_p, code, mu, rho, selfc, s2, hx2, hy2, lx, ly, cap, k):
+def grain_drag(vg, up, eps_p, d_p, vol_p, code, mu, rho, selfc, s2, hx2, hy2, lx, ly, cap, vtab,
+               k):
     """The closure's ``k_p`` (kg/s) of every grain from its gas velocity ``vg`` (the drag
     part of :func:`drag_exchange`, for the factorised smoothed exchange)."""
     for p in range(up.shape[0]):
@@ -189,7 +251,7 @@ def grain_drag(vg, up, eps_p, d_p, vol_p, code, mu, rho, selfc, s2, hx2, hy2, lx
         if selfc > 0.0:
             s, kp = undisturbed_slip(code, eps_p[p], slip, rx, ry, d_p[p], vol_p[p], mu,
                                      rho, selfc, s2[p, 0], s2[p, 1], hx2, hy2, lx, ly,
-                                     cap)
+                                     cap, vtab)
             k[p] = kp * s / slip if slip > 0.0 else kp
         else:
             k[p] = gamma_drag(code, eps_p[p], slip, d_p[p], mu, rho) * vol_p[p]
