@@ -64,6 +64,7 @@ REYNOLDS = (0.1, 1.0, 10.0, 50.0, 100.0, 500.0)
 PERM_CELLS = (2.0, 1.25, 0.8)             # cell size / d (permeability)
 W, H = 96, 48                             # box, in d (a multiple of every cell size)
 GRAIN = (48.3, 16.2)                      # grain centre, in d
+TALL = 96                                 # --tall: box height, in d (grain at mid-height)
 
 #: the couplings compared: overrides of each (docs/coupling.md)
 COUPLINGS = {
@@ -267,6 +268,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--coupling", nargs="+", default=list(DEFAULT_COUPLINGS),
                     choices=list(COUPLINGS))
+    ap.add_argument("--tall", type=int, nargs="?", const=TALL, metavar="H",
+                    help=f"lone grain in a 96 d x H d box (H = {TALL} without a value) at "
+                         "mid-height (the viscous tables)")
+    ap.add_argument("--width", type=float,
+                    help="kernel bandwidth b of the smoothed couplings, in grain diameters")
     ap.add_argument("--re", nargs="+", type=float, help="Reynolds numbers of the lone grain")
     ap.add_argument("--cells", nargs="+", type=float, help="cell sizes / d of the lone grain")
     ap.add_argument("--quick", action="store_true", help="Re 1 and 50 only, no permeability")
@@ -276,12 +282,17 @@ def main(argv=None):
     res = ROOT / "benchmarks" / "results"
     reynolds = tuple(a.re) if a.re else (1.0, 50.0) if a.quick else REYNOLDS
     cells = tuple(a.cells) if a.cells else CELLS
+    global H, GRAIN
+    if a.tall:
+        H, GRAIN = a.tall, (GRAIN[0], a.tall / 2 + 0.2)
     if a.only == "response":
         return inviscid_response()
     if a.only == "cost":
         return gas_step_cost()
     for name in a.coupling:
-        ov = COUPLINGS[name]
+        ov = dict(COUPLINGS[name])
+        if a.width and "fluid.simple.coupling.void_fraction" in ov:
+            ov["fluid.simple.coupling.width"] = a.width * D
         if a.only != "permeability":
             lone_table(name, ov, reynolds, res, a.quick or bool(a.re or a.cells), cells)
         if a.quick or a.only == "lone":

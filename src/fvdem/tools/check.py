@@ -302,6 +302,11 @@ def friction_line(case) -> str | None:
 CELL_COUPLING_MIN = 2.0
 #: 2-D solid fraction of a gas cell above which slip = "undisturbed" is refused a clean bill
 DENSE_FOR_UNDISTURBED = 0.1
+#: self-induced slowdown over the slip, lambda, above which slip = "undisturbed" is refused a
+#: clean bill (docs/coupling.md, "Range": the inviscid estimate is linear below it, the
+#: viscous one's errors grow as 1 / (1 - lambda); a lone grain at Re 0.1 on the 6 d kernel,
+#: lambda ~ 0.9, gets 1.15 of its drag)
+LAMBDA_MAX = 0.5
 
 
 def coupling_lines(case) -> list[str]:
@@ -342,11 +347,55 @@ def coupling_lines(case) -> list[str]:
                        "self-induced slip correction is for dilute grains (in a bed the "
                        "closure's slip is the mean one; measured: at 0.14 it halves a bed's "
                        "permeability, docs/coupling.md); use slip = \"cell\" for beds")
+        out += _self_induced_lines(case, sigma)
     if 2.0 * 3.0 * sigma > min(lx, ly):
         out.append(f"warning   the smoothing kernel (3 sigma = {3 * sigma:.4g} m each side) "
                    f"spans the whole {min(lx, ly):.4g} m of the box: the deposit is clipped "
                    "at the sides (conserved, but no longer of fixed width)")
     return out
+
+
+def self_induced_lambda(case, sigma, slip, axis):
+    """``lambda = du / s`` of a lone grain at rest in a gas of slip ``slip`` (m/s) along
+    ``axis`` (0: x, 1: y) on the case's kernel (``sigma``, m) and cells: the inviscid
+    estimate k / (2 sqrt(2 pi) rho s S D) (1 - sqrt(2 pi) S / L), times the viscous factor
+    tau(R) for the viscous gas (:mod:`fvdem.coupling.selfinduced`)."""
+    import numpy as np
+
+    from fvdem.coupling import drag, selfinduced
+    o = case.fluid.options
+    d, depth = float(case.mean_diameter), float(case.domain.depth)
+    lx, ly = map(float, case.domain.size)
+    h = (ly / case.fluid.cells[1], lx / case.fluid.cells[0])[axis]   # across the slip
+    length = (ly, lx)[axis]
+    k = float(np.asarray(drag.get_closure(o.drag)(np.array([1.0]), np.array([slip]), d,
+                                                  o.viscosity, o.density)).ravel()[0]) \
+        * np.pi * d**3 / 6
+    S = math.sqrt(2.0 * (sigma**2 + h * h / 6.0) + h * h / 6.0)
+    lam = k / (2.0 * math.sqrt(2.0 * math.pi) * o.density * slip * S * depth) * max(
+        1.0 - math.sqrt(2.0 * math.pi) * S / length, 0.0)
+    if getattr(o, "viscous", False):
+        lam *= float(selfinduced.viscous_factor(o.density * slip * S / o.viscosity, S,
+                                                length)[0])
+    return lam
+
+
+def _self_induced_lines(case, sigma) -> list[str]:
+    """A warning where the inflow's slip puts a grain at rest outside the undisturbed-slip
+    estimate's range (lambda > LAMBDA_MAX)."""
+    o = case.fluid.options
+    d = float(case.mean_diameter)
+    for side, u, what in _inflows(case):
+        lam = self_induced_lambda(case, sigma, u, 1 if side in ("bottom", "top") else 0)
+        if lam > LAMBDA_MAX:
+            re = o.density * u * d / o.viscosity
+            gas = "viscous" if getattr(o, "viscous", False) else "inviscid"
+            return [f"warning   fluid.simple.coupling.slip = \"undisturbed\": a grain at rest "
+                    f"in the {side} inflow ({what}, Re = {re:.3g}) slows the {gas} gas in its "
+                    f"kernel by lambda = {lam:.2f} of the slip (> {LAMBDA_MAX:g}): the "
+                    "self-induced estimate is outside its range there (docs/coupling.md, "
+                    "\"Range\"); widen fluid.simple.coupling.width (lambda falls with it)"]
+    return []
 
 
 def _densest_cell(case, width) -> float:

@@ -29,8 +29,9 @@ class CouplingOptions:
                                      "6 mean grain diameters")
     slip: str = option("cell", choices=("cell", "undisturbed"),
                        doc="cell: the slip of the gas a grain sees (seed); undisturbed: "
-                           "corrected for the grain's own disturbance of the inviscid gas "
-                           "(self-induced velocity, docs/coupling.md), for dilute grains")
+                           "corrected for the grain's own disturbance of the gas "
+                           "(self-induced velocity: the inviscid estimate, or the viscous "
+                           "one with viscous = true; docs/coupling.md), for dilute grains")
 
 
 #: default kernel bandwidth, in mean grain diameters (docs/coupling.md)
