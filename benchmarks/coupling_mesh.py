@@ -3,7 +3,8 @@
 Two measurements, each for every coupling given by ``--coupling`` (``cell``: the seed's
 exact cell-area void fraction and the cell's gas velocity; ``smoothed``: the kernel of
 fixed physical width (6 d) with the undisturbed-slip estimate; ``smoothed-cell-slip``:
-the kernel with the slip the grain sees; docs/coupling.md):
+the kernel with the slip the grain sees; ``viscous-*``: the same with the viscous gas,
+``fluid.simple.viscous = true``, and the viscous self-induced estimate; docs/coupling.md):
 
 1. **Lone grain.** One fixed grain (d = 1 mm) at rest in a uniform upflow of air
    (rho = 1.205 kg/m^3, mu = 1.8e-5 Pa s), no gravity, in a 96 d x 48 d box (closed
@@ -18,8 +19,10 @@ the kernel with the slip the grain sees; docs/coupling.md):
    sample's 3-D porosity (slab mapping), and over the kappa of the 2 d mesh.
 
 Run: ``python benchmarks/coupling_mesh.py [--coupling cell smoothed] [--quick]
-[--only lone|permeability|response|cost]`` (``response``: the inviscid gas's slowdown at
-a grain of fixed drag coefficient, behind the undisturbed-slip estimate's range;
+[--only lone|permeability|response|cost] [--tall [H]] [--width B] [--re ..] [--cells ..]``
+(``--tall``: the lone grain at mid-height of a 96 d x H d box, H = 96 by default, as
+the viscous tables; ``--width``: the kernel bandwidth in d) (``response``: the inviscid
+gas's slowdown at a grain of fixed drag coefficient, behind the undisturbed-slip estimate's range;
 ``cost``: one gas step of the Tsuji bed with each coupling);
 writes benchmarks/results/coupling_mesh_<coupling>.csv (+ _perm) and prints the
 Markdown tables of docs/coupling.md. Nothing is asserted here (tests/physics/test_coupling_mesh.py
@@ -66,19 +69,20 @@ W, H = 96, 48                             # box, in d (a multiple of every cell 
 GRAIN = (48.3, 16.2)                      # grain centre, in d
 TALL = 96                                 # --tall: box height, in d (grain at mid-height)
 
+VISCOUS = {"fluid.simple.viscous": True, "fluid.simple.algorithm": "simplec"}
 #: the couplings compared: overrides of each (docs/coupling.md)
 COUPLINGS = {
     "cell": {},
     "smoothed": {"fluid.simple.coupling.void_fraction": "smoothed",
                  "fluid.simple.coupling.slip": "undisturbed"},
     "smoothed-cell-slip": {"fluid.simple.coupling.void_fraction": "smoothed"},
-    # the viscous gas (model A stress, docs/simple.md) with the viscous self-induced estimate
-    "viscous-smoothed": {"fluid.simple.viscous": True,
-                         "fluid.simple.coupling.void_fraction": "smoothed",
+    # the viscous gas (model A stress, docs/simple.md) with the viscous self-induced estimate;
+    # SIMPLEC everywhere ("auto" picks it on the lone grain's cells >= d; on the 0.8 d
+    # permeability mesh it picks SIMPLE, which diverges there with the viscous gas)
+    "viscous-smoothed": {**VISCOUS, "fluid.simple.coupling.void_fraction": "smoothed",
                          "fluid.simple.coupling.slip": "undisturbed"},
-    "viscous-smoothed-cell-slip": {"fluid.simple.viscous": True,
-                                   "fluid.simple.coupling.void_fraction": "smoothed"},
-    "viscous-cell": {"fluid.simple.viscous": True},
+    "viscous-smoothed-cell-slip": {**VISCOUS, "fluid.simple.coupling.void_fraction": "smoothed"},
+    "viscous-cell": dict(VISCOUS),
 }
 #: the couplings measured when --coupling is not given (the tables of docs/coupling.md)
 DEFAULT_COUPLINGS = ("cell", "smoothed", "smoothed-cell-slip", "viscous-smoothed")

@@ -11,10 +11,12 @@
   the estimate was the inviscid one).
 * A lone fixed grain in a uniform upflow with the viscous gas, the smoothed kernel and
   the undisturbed slip gets the isolated-sphere drag 3 pi mu d U (1 + 0.15 Re^0.687)
-  (Schiller & Naumann 1933) within 5 % (the closure's own Wen-Yu factor ~ 1.026
-  included) at Re = 1 and 100 on cells of 2 d and 4 d; the box is 96 d x 96 d with the
-  grain at mid-height (docs/coupling.md: the inflow 16 d upstream of the seed-era box
-  takes a third off the measured disturbance, which the estimate does not model).
+  (Schiller & Naumann 1933) within 5 % (the closure's own Wen-Yu factor included) at
+  Re = 0.1 and 100 on cells of 2 d and 4 d (measured 1.036, 1.044, 1.002, 1.002). The
+  recipe of docs/coupling.md for Re down to 0.1: a 12 d kernel (on the default 6 d one
+  lambda ~ 0.9 at Re = 0.1 and the grain gets 1.15); the box 96 d x 192 d with the grain
+  at mid-height (the estimate assumes an unbounded stream: a grain 16 d above the inflow
+  gets 1.077 at Re = 1).
 * The SIMPLE permeability of a random array at porosity 0.86 with the viscous gas and the
   smoothed void fraction on cells of 2 d, 1.25 d and 0.8 d: within 5 % of each other.
 """
@@ -85,7 +87,8 @@ def test_loader_accepts_the_viscous_gas_with_the_undisturbed_slip(make_case):
     assert case.fluid.options.coupling.slip == "undisturbed"
 
 
-W, H = 96, 96          # box, in d; the grain at mid-height (module docstring)
+W, H = 96, 192         # box, in d; the grain at mid-height (module docstring)
+WIDTH = 12             # kernel bandwidth b, in d
 
 
 def lone_grain(case_dir, cell, re, steps=15):
@@ -100,13 +103,14 @@ def lone_grain(case_dir, cell, re, steps=15):
                   "void_mapping": "slab",
                   "simple": {"drag": "wen-yu", "tolerance": 1e-6, "max_iterations": 400,
                              "viscous": True,
-                             "coupling": {"void_fraction": "smoothed", "slip": "undisturbed"}},
+                             "coupling": {"void_fraction": "smoothed", "slip": "undisturbed",
+                                          "width": WIDTH * D}},
                   "boundaries": {"bottom": {"velocity": [0.0, U]}, "top": {"pressure": 0.0},
                                  "left": "closed", "right": "closed"}},
         "time": {"dt": dt, "end": steps * dt, "fluid_every": 1},
         "output": {"interval": 1e9},
     }
-    csv = f"x,y,vx,vy,radius,fixed\n{48.3 * D},{48.2 * D},0,0,{D / 2},1\n"
+    csv = f"x,y,vx,vy,radius,fixed\n{48.3 * D},{(H / 2 + 0.2) * D},0,0,{D / 2},1\n"
     d = case_dir(case, None, name=f"lone-v-{cell}-{re}", files={"particles.csv": csv})
     sim = fvdem.Simulation(fvdem.load_case(d), write=False)
     sim.step(steps)
@@ -114,7 +118,7 @@ def lone_grain(case_dir, cell, re, steps=15):
     return sim, float(sim.particles.fluid_force[0, 1]) / f_sn
 
 
-@pytest.mark.parametrize("re", [1.0, 100.0])
+@pytest.mark.parametrize("re", [0.1, 100.0])
 @pytest.mark.parametrize("cell", [2.0, 4.0])
 def test_lone_grain_in_the_viscous_gas_gets_isolated_sphere_drag(case_dir, cell, re):
     sim, ratio = lone_grain(case_dir, cell, re)
@@ -126,17 +130,18 @@ def test_lone_grain_in_the_viscous_gas_gets_isolated_sphere_drag(case_dir, cell,
 PERM_CASE = Path(__file__).resolve().parents[2] / "cases" / "permeability-simple"
 
 
-@pytest.mark.slow
 def test_permeability_with_the_viscous_gas_does_not_depend_on_the_mesh(case_dir):
     """cases/permeability-simple at 2-D porosity 0.86, viscous gas, smoothed void fraction
     (slip "cell": a bed), on cells of 2 d, 1.25 d and 0.8 d: kappa (seed eq. 5.3) within 5 %
-    of each other (issue 18.5; docs/coupling.md, "Permeability against the mesh")."""
+    of each other (issue 18.5; docs/coupling.md, "Permeability against the mesh"; measured
+    0.03 %). SIMPLEC on every mesh: "auto" picks SIMPLE on the 0.8 d cells, where this
+    viscous case diverges in its first gas step (residual 0.57 -> 1.6 in 100 iterations)."""
     base = tomllib.loads((PERM_CASE / "case.toml").read_text())
     region = {**base["particles"]["region"][0], "fraction": 0.14}
     kappas = []
     for cells in ([20, 30], [32, 48], [50, 75]):
         d = case_dir(base, {"fluid.cells": cells, "particles.region": [region],
-                            "fluid.simple.viscous": True,
+                            "fluid.simple.viscous": True, "fluid.simple.algorithm": "simplec",
                             "fluid.simple.coupling.void_fraction": "smoothed",
                             "time.end": 40.0}, name=f"perm-v-{cells[0]}")
         sim = fvdem.Simulation(fvdem.load_case(d), write=False)
