@@ -14,7 +14,7 @@
   range, not to pass.
 * The SIMPLE permeability (seed eq. 5.3) of a random array at porosity 0.86 with the
   smoothed void fraction on cells of 2 d, 1.25 d and 0.8 d: within 5 % of each other
-  (inviscid gas; the viscous one is another branch's).
+  (inviscid gas; the viscous one: tests/physics/test_coupling_viscous.py).
 * ``fvdem check`` warns when the cells are outside the coupling's range.
 """
 

@@ -211,7 +211,7 @@ def test_convergence_error_is_clear():
         m.advance(p, 1e-3, 0.25)
 
 
-@pytest.mark.parametrize("coupling", ["cell", "smoothed"])
+@pytest.mark.parametrize("coupling", ["cell", "smoothed", "viscous-smoothed"])
 def test_restart_is_bit_for_bit(coupling):
     from fvdem.models.simple.options import CouplingOptions
     rng = np.random.default_rng(8)
@@ -219,6 +219,8 @@ def test_restart_is_bit_for_bit(coupling):
     vel = rng.normal(0, 0.2, (30, 2))
     opts = ({} if coupling == "cell" else
             {"coupling": CouplingOptions("smoothed", 0.012, "undisturbed")})
+    if coupling.startswith("viscous"):  # the viscous self-induced estimate's table
+        opts["viscous"] = True
     case = make_case((0.05, 0.1), (5, 10), {"bottom": ("velocity", (0.0, 1.0)),
                                             "top": ("pressure", 0.0)}, **opts)
     a = particles(pos, vel=vel)

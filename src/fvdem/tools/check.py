@@ -303,10 +303,10 @@ CELL_COUPLING_MIN = 2.0
 #: 2-D solid fraction of a gas cell above which slip = "undisturbed" is refused a clean bill
 DENSE_FOR_UNDISTURBED = 0.1
 #: self-induced slowdown over the slip, lambda, above which slip = "undisturbed" is refused a
-#: clean bill (docs/coupling.md, "Range": the inviscid estimate is linear below it, the
-#: viscous one's errors grow as 1 / (1 - lambda); a lone grain at Re 0.1 on the 6 d kernel,
-#: lambda ~ 0.9, gets 1.15 of its drag)
-LAMBDA_MAX = 0.5
+#: clean bill, inviscid and viscous gas (docs/coupling.md, "Range": the inviscid estimate is
+#: linear below 1/2; the viscous one's errors grow as 1 / (1 - lambda): a lone grain gets
+#: its drag within 1 % at lambda ~ 0.55 (Re 0.3, 6 d kernel) and 1.15 of it at ~0.9)
+LAMBDA_MAX = {False: 0.5, True: 0.6}
 
 
 def coupling_lines(case) -> list[str]:
@@ -382,17 +382,18 @@ def self_induced_lambda(case, sigma, slip, axis):
 
 def _self_induced_lines(case, sigma) -> list[str]:
     """A warning where the inflow's slip puts a grain at rest outside the undisturbed-slip
-    estimate's range (lambda > LAMBDA_MAX)."""
+    estimate's range (lambda > LAMBDA_MAX of the gas)."""
     o = case.fluid.options
     d = float(case.mean_diameter)
     for side, u, what in _inflows(case):
         lam = self_induced_lambda(case, sigma, u, 1 if side in ("bottom", "top") else 0)
-        if lam > LAMBDA_MAX:
+        viscous = bool(getattr(o, "viscous", False))
+        if lam > LAMBDA_MAX[viscous]:
             re = o.density * u * d / o.viscosity
-            gas = "viscous" if getattr(o, "viscous", False) else "inviscid"
+            gas = "viscous" if viscous else "inviscid"
             return [f"warning   fluid.simple.coupling.slip = \"undisturbed\": a grain at rest "
                     f"in the {side} inflow ({what}, Re = {re:.3g}) slows the {gas} gas in its "
-                    f"kernel by lambda = {lam:.2f} of the slip (> {LAMBDA_MAX:g}): the "
+                    f"kernel by lambda = {lam:.2f} of the slip (> {LAMBDA_MAX[viscous]:g}): the "
                     "self-induced estimate is outside its range there (docs/coupling.md, "
                     "\"Range\"); widen fluid.simple.coupling.width (lambda falls with it)"]
     return []
