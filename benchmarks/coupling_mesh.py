@@ -84,8 +84,9 @@ COUPLINGS = {
     "viscous-smoothed-cell-slip": {**VISCOUS, "fluid.simple.coupling.void_fraction": "smoothed"},
     "viscous-cell": dict(VISCOUS),
 }
-#: the couplings measured when --coupling is not given (the tables of docs/coupling.md)
-DEFAULT_COUPLINGS = ("cell", "smoothed", "smoothed-cell-slip", "viscous-smoothed")
+#: the couplings measured when --coupling is not given (the inviscid tables of
+#: docs/coupling.md; the viscous ones have their own commands there, with --tall)
+DEFAULT_COUPLINGS = ("cell", "smoothed", "smoothed-cell-slip")
 
 
 def schiller_naumann(re):
