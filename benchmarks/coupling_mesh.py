@@ -3,7 +3,8 @@
 Two measurements, each for every coupling given by ``--coupling`` (``cell``: the seed's
 exact cell-area void fraction and the cell's gas velocity; ``smoothed``: the kernel of
 fixed physical width (6 d) with the undisturbed-slip estimate; ``smoothed-cell-slip``:
-the kernel with the slip the grain sees; docs/coupling.md):
+the kernel with the slip the grain sees; ``viscous-*``: the same with the viscous gas,
+``fluid.simple.viscous = true``, and the viscous self-induced estimate; docs/coupling.md):
 
 1. **Lone grain.** One fixed grain (d = 1 mm) at rest in a uniform upflow of air
    (rho = 1.205 kg/m^3, mu = 1.8e-5 Pa s), no gravity, in a 96 d x 48 d box (closed
@@ -18,8 +19,10 @@ the kernel with the slip the grain sees; docs/coupling.md):
    sample's 3-D porosity (slab mapping), and over the kappa of the 2 d mesh.
 
 Run: ``python benchmarks/coupling_mesh.py [--coupling cell smoothed] [--quick]
-[--only lone|permeability|response|cost]`` (``response``: the inviscid gas's slowdown at
-a grain of fixed drag coefficient, behind the undisturbed-slip estimate's range;
+[--only lone|permeability|response|cost] [--tall [H]] [--width B] [--re ..] [--cells ..]``
+(``--tall``: the lone grain at mid-height of a 96 d x H d box, H = 96 by default, as
+the viscous tables; ``--width``: the kernel bandwidth in d) (``response``: the inviscid
+gas's slowdown at a grain of fixed drag coefficient, behind the undisturbed-slip estimate's range;
 ``cost``: one gas step of the Tsuji bed with each coupling);
 writes benchmarks/results/coupling_mesh_<coupling>.csv (+ _perm) and prints the
 Markdown tables of docs/coupling.md. Nothing is asserted here (tests/physics/test_coupling_mesh.py
@@ -64,14 +67,26 @@ REYNOLDS = (0.1, 1.0, 10.0, 50.0, 100.0, 500.0)
 PERM_CELLS = (2.0, 1.25, 0.8)             # cell size / d (permeability)
 W, H = 96, 48                             # box, in d (a multiple of every cell size)
 GRAIN = (48.3, 16.2)                      # grain centre, in d
+TALL = 96                                 # --tall: box height, in d (grain at mid-height)
 
+VISCOUS = {"fluid.simple.viscous": True, "fluid.simple.algorithm": "simplec"}
 #: the couplings compared: overrides of each (docs/coupling.md)
 COUPLINGS = {
     "cell": {},
     "smoothed": {"fluid.simple.coupling.void_fraction": "smoothed",
                  "fluid.simple.coupling.slip": "undisturbed"},
     "smoothed-cell-slip": {"fluid.simple.coupling.void_fraction": "smoothed"},
+    # the viscous gas (model A stress, docs/simple.md) with the viscous self-induced estimate;
+    # SIMPLEC everywhere ("auto" picks it on the lone grain's cells >= d; on the 0.8 d
+    # permeability mesh it picks SIMPLE, which diverges there with the viscous gas)
+    "viscous-smoothed": {**VISCOUS, "fluid.simple.coupling.void_fraction": "smoothed",
+                         "fluid.simple.coupling.slip": "undisturbed"},
+    "viscous-smoothed-cell-slip": {**VISCOUS, "fluid.simple.coupling.void_fraction": "smoothed"},
+    "viscous-cell": dict(VISCOUS),
 }
+#: the couplings measured when --coupling is not given (the inviscid tables of
+#: docs/coupling.md; the viscous ones have their own commands there, with --tall)
+DEFAULT_COUPLINGS = ("cell", "smoothed", "smoothed-cell-slip")
 
 
 def schiller_naumann(re):
@@ -155,12 +170,12 @@ def permeability(cell, overrides, fraction=0.14):
     return kappa, kappa / carman_kozeny(eps3, d), (nx, ny)
 
 
-def lone_table(name, ov, reynolds, res, quick):
+def lone_table(name, ov, reynolds, res, quick, cells=CELLS):
     """The lone-grain table of one coupling: CSV (unless quick) and Markdown."""
     rows = []
     for re in reynolds:
         row = {"Re": re}
-        for cell in CELLS:
+        for cell in cells:
             ratio, change = lone_grain(cell, re, ov)
             row[f"{cell:g}d"] = round(ratio, 4)
             row[f"change_{cell:g}d"] = f"{change:.1e}"
@@ -168,10 +183,11 @@ def lone_table(name, ov, reynolds, res, quick):
     if not quick:
         write_table(res / f"coupling_mesh_{name}.csv", rows)
     print(f"\nLone grain, coupling = {name}: F / F_SN(U) (d = 1 mm, Wen-Yu)\n")
-    print("| Re | " + " | ".join(f"{c:g} d" for c in CELLS) + " |")
-    print("|---|" + "---|" * len(CELLS))
+    print("| Re | " + " | ".join(f"{c:g} d" for c in cells) + " |")
+    print("|---|" + "---|" * len(cells))
     for r in rows:
-        print(f"| {r['Re']:g} | " + " | ".join(f"{r[f'{c:g}d']:.3f}" for c in CELLS) + " |")
+        print(f"| {r['Re']:g} | " + " | ".join(f"{r[f'{c:g}d']:.3f}" for c in cells) + " |",
+              flush=True)
 
 
 
@@ -255,21 +271,35 @@ def permeability_table(name, ov, res):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--coupling", nargs="+", default=list(COUPLINGS), choices=list(COUPLINGS))
+    ap.add_argument("--coupling", nargs="+", default=list(DEFAULT_COUPLINGS),
+                    choices=list(COUPLINGS))
+    ap.add_argument("--tall", type=int, nargs="?", const=TALL, metavar="H",
+                    help=f"lone grain in a 96 d x H d box (H = {TALL} without a value) at "
+                         "mid-height (the viscous tables)")
+    ap.add_argument("--width", type=float,
+                    help="kernel bandwidth b of the smoothed couplings, in grain diameters")
+    ap.add_argument("--re", nargs="+", type=float, help="Reynolds numbers of the lone grain")
+    ap.add_argument("--cells", nargs="+", type=float, help="cell sizes / d of the lone grain")
     ap.add_argument("--quick", action="store_true", help="Re 1 and 50 only, no permeability")
     ap.add_argument("--only", choices=("lone", "permeability", "response", "cost"),
                     help="one of the two measurements (default: both)")
     a = ap.parse_args(argv)
     res = ROOT / "benchmarks" / "results"
-    reynolds = (1.0, 50.0) if a.quick else REYNOLDS
+    reynolds = tuple(a.re) if a.re else (1.0, 50.0) if a.quick else REYNOLDS
+    cells = tuple(a.cells) if a.cells else CELLS
+    global H, GRAIN
+    if a.tall:
+        H, GRAIN = a.tall, (GRAIN[0], a.tall / 2 + 0.2)
     if a.only == "response":
         return inviscid_response()
     if a.only == "cost":
         return gas_step_cost()
     for name in a.coupling:
-        ov = COUPLINGS[name]
+        ov = dict(COUPLINGS[name])
+        if a.width and "fluid.simple.coupling.void_fraction" in ov:
+            ov["fluid.simple.coupling.width"] = a.width * D
         if a.only != "permeability":
-            lone_table(name, ov, reynolds, res, a.quick)
+            lone_table(name, ov, reynolds, res, a.quick or bool(a.re or a.cells), cells)
         if a.quick or a.only == "lone":
             continue
         permeability_table(name, ov, res)

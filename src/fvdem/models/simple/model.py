@@ -77,7 +77,8 @@ class SimpleFluid(SimpleOutput, FluidModel):
                            self.mapping, self.mean_diameter, o.min_void_fraction, o.drag,
                            o.viscosity, o.density, grav, pside,
                            width if not FACTORISED else None, o.coupling.slip,
-                           grain_velocity=getattr(o.coupling, "grain_velocity", "own"))
+                           grain_velocity=getattr(o.coupling, "grain_velocity", "own"),
+                           viscous=viscous)
         self._deposit(particles)
         self._solid_prev = self.solid2.copy()
         self._pos_prev = particles.position.copy()
@@ -287,11 +288,6 @@ class SimpleFluid(SimpleOutput, FluidModel):
                             "incompressible gas in a closed box cannot take a changing inflow)")
         viscous = bool(getattr(fl.options, "viscous", False))
         coupling = getattr(fl.options, "coupling", None)
-        if viscous and getattr(coupling, "slip", "cell") == "undisturbed":
-            problems.append(f"{case.file}: 'fluid.simple.coupling.slip' = \"undisturbed\" is "
-                            "the inviscid gas's self-induced velocity estimate and does not "
-                            "hold with 'fluid.simple.viscous' = true (allowed there: \"cell\"; "
-                            "docs/coupling.md)")
         if (getattr(coupling, "grain_velocity", "own") == "cell-average"
                 and getattr(coupling, "void_fraction", "cell") != "cell"):
             problems.append(f"{case.file}: 'fluid.simple.coupling.grain_velocity' = "

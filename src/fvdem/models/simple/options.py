@@ -29,8 +29,9 @@ class CouplingOptions:
                                      "6 mean grain diameters")
     slip: str = option("cell", choices=("cell", "undisturbed"),
                        doc="cell: the slip of the gas a grain sees (seed); undisturbed: "
-                           "corrected for the grain's own disturbance of the inviscid gas "
-                           "(self-induced velocity, docs/coupling.md), for dilute grains")
+                           "corrected for the grain's own disturbance of the gas "
+                           "(self-induced velocity: the inviscid estimate, or the viscous "
+                           "one with viscous = true; docs/coupling.md), for dilute grains")
     grain_velocity: str = option("own", choices=("own", "cell-average"),
                                  doc="the grain velocity in a grain's slip and in the gas's "
                                      "drag source: own (each grain's); cell-average: the "
