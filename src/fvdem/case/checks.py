@@ -130,10 +130,14 @@ def resolve(case, f, problems):
     law = ContactLaw.from_section(c)
     free = ~init["fixed"]
     r = init["radius"][free] if free.any() else init["radius"]
+    i_min = int(np.flatnonzero(free)[np.argmin(r)]) if free.any() else 0
+    from fvdem.particles.insert import insert_radii  # [[particles.insert]]: grains to come
+    ins = insert_radii(getattr(case, "inserts", ()), case.particles.diameter)
+    if ins.size and (not free.any() or ins.min() < r.min()):
+        r, i_min = ins, "inserted"
     m_min = float((4.0 / 3.0) * math.pi * r.min() ** 3 * case.particles.density)
-    crit = contact_scales(law, m_min, float(r.min()), case, f, problems,
-                          int(np.flatnonzero(free)[np.argmin(r)]) if free.any() else 0,
-                          moving=bool(free.any()))
+    crit = contact_scales(law, m_min, float(r.min()), case, f, problems, i_min,
+                          moving=bool(free.any() or ins.size))
     if crit is None:
         return
     case.critical = crit
@@ -173,7 +177,7 @@ def resolve(case, f, problems):
                                 f"'time.dt' = {t.dt:g} s (outputs come at most once a step); "
                                 f"give an interval >= {t.dt:g} s")
     from fvdem.particles.engine import SKIN  # cells are (1 + SKIN) largest diameters wide
-    dmax = 2.0 * float(init["radius"].max())
+    dmax = 2.0 * float(np.concatenate([init["radius"], ins]).max())
     for a, length, what in (("left", d.size[0], "wide"), ("bottom", d.size[1], "tall")):
         if getattr(d.boundaries, a) == "periodic" and length < 3.0 * dmax * (1.0 + SKIN):
             problems.append(f"{f}: a periodic 'domain.boundaries.{a}' needs the domain at least "

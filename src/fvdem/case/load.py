@@ -18,7 +18,6 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 
 from fvdem.schema.keys import load_section, section_to_dict
 from fvdem.errors import CaseError
@@ -57,6 +56,7 @@ class Case:
     scales: dict | None = None  # units = "darcy": the seed's scales (units.darcy_scales)
     averages: list = field(default_factory=list)  # [[output.average]] (sections.Average)
     sizes: list = field(default_factory=list)  # per region: stated and realised sizes (a line)
+    inserts: list = field(default_factory=list)  # [[particles.insert]] (sections.Insert)
 
     @property
     def seed(self) -> int:
@@ -76,7 +76,10 @@ class Case:
         r, fixed = self.initial["radius"], self.initial["fixed"]
         if (~fixed).any():
             r = r[~fixed]
-        return float(2.0 * r.mean()) if r.size else float(np.mean(self.particles.diameter))
+        if r.size:
+            return float(2.0 * r.mean())
+        from fvdem.particles.sizes import mean_d  # no grain yet: [[particles.insert]]
+        return float(mean_d(self.particles.diameter))
 
     def resolved(self) -> dict:
         """Every section with every default explicit (written as case.resolved.toml)."""
@@ -87,6 +90,8 @@ class Case:
         out["case"]["units"] = "SI"  # values below are in SI whatever the input units
         if self.regions:
             out["particles"]["region"] = [section_to_dict(r) for r in self.regions]
+        if self.inserts:
+            out["particles"]["insert"] = [section_to_dict(r) for r in self.inserts]
         fl = out["fluid"]
         fl["boundaries"] = {s: b.to_toml() for s, b in self.fluid.boundaries.items()}
         sections = getattr(self.fluid, "sections", None) or {self.fluid.model: self.fluid.options}
@@ -236,6 +241,12 @@ def _validated(raw, file, cdir, overrides, problems, csv_scale) -> Case:
     if n_bad and not regions and (raw.get("particles") or {}).get("region"):
         # the regions were given but refused above: "no grains" would be a second, wrong line
         problems[:] = [p for p in problems if "no grains: give 'particles.file'" not in p]
+    inserts = arrays["particles.insert"]
+    if inserts or (raw.get("particles") or {}).get("insert"):  # grains come during the run
+        problems[:] = [p for p in problems if "no grains: give 'particles.file'" not in p]
+        from fvdem.particles.insert import check_inserts
+        check_inserts(inserts, secs["domain"], fluid.model, secs["particles"].diameter, f,
+                      problems)
     check_probes(arrays["output.probe"], secs["domain"], fluid, f, problems)
     check_stops(arrays["time.stop"], arrays["output.probe"], f, problems, secs["domain"], fluid)
     from fvdem.case.timing import check_averages
@@ -251,7 +262,8 @@ def _validated(raw, file, cdir, overrides, problems, csv_scale) -> Case:
     size_lines: list[str] = []
     initial = build_initial(secs["particles"], regions, secs["domain"], cdir, secs["case"].seed,
                              f, problems, csv_scale, report=size_lines,
-                             contact=secs["contact"], time=secs["time"])
+                             contact=secs["contact"], time=secs["time"],
+                             inserts=inserts)
     if not problems:
         from fvdem.case.checks import check_precision
         check_precision(secs["domain"], initial["radius"], f, problems)  # origin far off
@@ -262,7 +274,10 @@ def _validated(raw, file, cdir, overrides, problems, csv_scale) -> Case:
                 fluid=fluid, time=secs["time"], output=secs["output"], initial=initial,
                 critical={}, probes=arrays["output.probe"], stops=arrays["time.stop"],
                 overrides=dict(overrides or {}), sizes=size_lines,
-                averages=arrays["output.average"])
+                averages=arrays["output.average"], inserts=inserts)
+    if inserts:
+        from fvdem.particles.insert import insert_lines
+        case.sizes += insert_lines(inserts, case.particles.diameter, case.time.end)
     resolve(case, f, problems)
     if problems:
         raise CaseError(problems)

@@ -345,8 +345,38 @@ class Average:
                                          "a gas model, required: fluid.cells).")
 
 
+@dataclass
+class Insert:
+    """`[[particles.insert]]`: grains inserted during the run, at `rate` grains per second
+    from `start` to `end` (or until `count` grains), at random places of `box` where they
+    overlap no grain (wholly inside it), with `velocity` and the sizes of `diameter`
+    (default `particles.diameter`, every form). At each insertion time (every `every`
+    s) the grains owed, floor(rate (t - start)), are placed; one that finds no free place
+    waits for the next time. Each grain is a row of `postProcessing/inserted.csv`
+    (time, id, x, y, vx, vy, diameter); the count placed is in the checkpoints, so a
+    resumed run inserts the same grains. Without a gas model only (`fluid.model =
+    "none"`). See docs/running.md "Insertion during the run"."""
+
+    box: list[float] = option(unit="m", length=4, doc="[x0, y0, x1, y1] of the region the "
+                                                      "grains are placed in.")
+    rate: float = option(unit="1/s", min=0, min_open=True, doc="Grains inserted per second.")
+    start: float = option(0.0, unit="s", min=0, doc="Time the insertion starts.")
+    end: float | None = option(None, unit="s", min=0, min_open=True,
+                               doc="Time it ends (default: never, the run's end).")
+    count: int | None = option(None, min=1, doc="At most this many grains in all.")
+    every: float | None = option(None, unit="s", min=0, min_open=True,
+                                 doc="Time between insertions (default 1/rate: one grain "
+                                     "each).")
+    velocity: list[float] = option([0.0, 0.0], unit="m/s", length=2,
+                                   doc="Velocity of the grains inserted.")
+    diameter: float | list[float] | dict | None = option(
+        None, unit="m", min=0, min_open=True, check=_size,
+        doc="Override of particles.diameter (the same forms).")
+
+
 #: arrays of tables inside a section: dotted name -> dataclass of one table
-ARRAY_TABLES = {"output.probe": Probe, "time.stop": Stop, "output.average": Average}
+ARRAY_TABLES = {"particles.insert": Insert, "output.probe": Probe, "time.stop": Stop,
+                "output.average": Average}
 
 
 SECTIONS = {"case": CaseInfo, "domain": Domain, "particles": Particles, "contact": Contact,

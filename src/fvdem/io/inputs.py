@@ -28,7 +28,8 @@ __all__ = ["MASS_RANGE", "contact_scales", "decode_text", "key_problem", "normal
 _KEY_PART = re.compile(r"[A-Za-z0-9_-]+(\[[^\]]*\])?")
 _INDEXED = re.compile(r"(.+)\[(.*)\]")
 #: the arrays of tables a key may index; a single table of these counts as one entry
-INDEXABLE = ("particles.region", "output.probe", "time.stop", "output.average")
+INDEXABLE = ("particles.region", "particles.insert", "output.probe", "time.stop",
+             "output.average")
 
 
 def parse_override(text: str):

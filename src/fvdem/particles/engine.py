@@ -140,15 +140,17 @@ class DEMEngine:
         self.half = HalfList(n) if self.frictional else None
 
     # -- cell list and neighbour list ------------------------------------------
-    def _setup_cells(self):
-        """Cell grid: one largest diameter plus the list skin per cell (seed 3.1.1).
+    def _setup_cells(self, dmax=None):
+        """Cell grid: one largest diameter (or ``dmax``, m) plus the list skin per cell
+        (seed 3.1.1).
 
         A non-periodic axis is padded by two diameters on each side (grains of
         walls sit on the boundary, spring walls are penetrated slightly); a
         periodic axis is tiled exactly by its period, with at least three cells
         so that the nearest image is always among the nine neighbours.
         """
-        dmax = 2.0 * float(self.p.radius.max()) if self.p.n else 1.0
+        if dmax is None:
+            dmax = 2.0 * float(self.p.radius.max()) if self.p.n else 1.0
         self.skin = SKIN * dmax
         #: the contact-edge weight looks at most this far beyond contact; the list
         #: holds every pair within half the skin of contact until the next build
@@ -381,6 +383,15 @@ class DEMEngine:
         builds, stats = self.builds, self.last_stats
         self._allocate(self.p.n)
         self.builds, self.last_stats = builds, stats
+
+    # -- insertion hook ([[particles.insert]], fvdem.particles.insert) ----------------
+    def reserve(self, radius):
+        """Size the cell grid and the list skin for grains up to ``radius`` m that are
+        added later (an insertion; call before the first step). A no-op when a grain
+        present is as large: the cases without insertion keep their grid."""
+        have = float(self.p.radius.max()) if self.p.n else 0.0
+        if float(radius) > have:
+            self._setup_cells(2.0 * float(radius))
 
     def reset_contacts(self, idx):
         """Grains ``idx`` were moved by hand (reinsertion): forget their springs and torque."""

@@ -141,7 +141,7 @@ def wall_grains(domain, side, diameter):
 
 
 def build_initial(pcfg, regions, domain, cdir, seed, file, problems, csv_scale=(1.0, 1.0),
-                  report=None, contact=None, time=None):
+                  report=None, contact=None, time=None, inserts=()):
     """All initial grains: wall grains, CSV grains, then region fills in order.
 
     ``csv_scale`` = (length, velocity) factors applied to the CSV columns (a case in
@@ -149,7 +149,8 @@ def build_initial(pcfg, regions, domain, cdir, seed, file, problems, csv_scale=(
     line per region: its stated and realised size distribution
     (:func:`fvdem.particles.sizes.realised_line`). ``contact`` and ``time`` (the case's
     sections) give a ``fill = "pour"`` region its contact law and step
-    (:func:`fvdem.particles.pour.pour`).
+    (:func:`fvdem.particles.pour.pour`). With ``inserts`` (``[[particles.insert]]``) the
+    case may start without grains.
 
     Returns dict(position (N,2) m, velocity (N,2) m/s, radius (N,) m, fixed (N,) bool,
     angular_velocity (N,) rad/s: the CSV's omega column, zero elsewhere).
@@ -259,14 +260,15 @@ def build_initial(pcfg, regions, domain, cdir, seed, file, problems, csv_scale=(
                 radius=np.concatenate(R) if R else np.zeros(0),
                 fixed=np.concatenate(F).astype(bool) if F else np.zeros(0, bool),
                 angular_velocity=np.concatenate(W) if W else np.zeros(0))
-    _check_initial(init, domain, pcfg, file, problems)
+    _check_initial(init, domain, pcfg, file, problems, bool(inserts))
     return init
 
 
-def _check_initial(init, domain, pcfg, file, problems):
+def _check_initial(init, domain, pcfg, file, problems, inserts=False):
     pos, r, fixed = init["position"], init["radius"], init["fixed"]
     if len(pos) == 0:
-        problems.append(f"{file}: the case defines no grains")
+        if not inserts:  # [[particles.insert]] brings them during the run
+            problems.append(f"{file}: the case defines no grains")
         return
     x0, y0 = domain.origin
     lx, ly = domain.size

@@ -104,6 +104,14 @@ class ParticleSet:
         for k in self._STATE + ("inertia",):
             setattr(self, k, np.ascontiguousarray(getattr(self, k)[keep]))
 
+    def append(self, position, velocity, radius, ids) -> None:
+        """Add free grains at the end (an insertion, ``[[particles.insert]]``): positions
+        (m, 2) m, velocities (m, 2) m/s, radii (m,) m, ids (m,); no force, no spin yet."""
+        new = ParticleSet(position, velocity, radius, self.density, ids=ids)
+        for k in self._STATE + ("inertia",):
+            setattr(self, k, np.ascontiguousarray(np.concatenate([getattr(self, k),
+                                                                  getattr(new, k)])))
+
     def set_state(self, d: dict) -> None:
         """Overwrite every array in place with what :meth:`state` returned (new arrays
         when the state holds another number of grains: an outlet removed some)."""

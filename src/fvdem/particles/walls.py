@@ -119,6 +119,9 @@ def walls_line(case) -> str | None:
     m = wall_materials(c)
     free = ~case.initial["fixed"]
     r = case.initial["radius"][free] if free.any() else case.initial["radius"]
+    if not r.size:  # no grain yet: the ones [[particles.insert]] brings
+        from fvdem.particles.insert import insert_radii
+        r = insert_radii(case.inserts, case.particles.diameter)
     mass = 4.0 / 3.0 * np.pi * float(r.min()) ** 3 * case.particles.density
     parts = []
     for s in spring:

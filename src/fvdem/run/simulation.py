@@ -84,6 +84,9 @@ class Simulation:
                       for s in ("left", "right", "bottom", "top")}
         self.engine = DEMEngine(self.particles, self.bounds, self.sides, self.law, d.gravity,
                                 case.time.integrator, c.edge_correction)
+        if getattr(case, "inserts", None):  # [[particles.insert]]: cells for its grains
+            from fvdem.particles.insert import insert_radii
+            self.engine.reserve(float(insert_radii(case.inserts, case.particles.diameter).max()))
         self.fluid = get_model(case.fluid.model)(case, self.particles)
         self._gas = self.fluid.name != "none"
         self.rng = np.random.default_rng([case.seed, 1])

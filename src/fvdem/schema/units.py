@@ -36,6 +36,7 @@ G_STANDARD = 9.81  # m/s^2, the seed's g
 DIMENSIONS = {
     "length": ("l0", lambda s: s["l0"]),
     "time": ("tau", lambda s: s["tau"]),
+    "rate": ("1/tau", lambda s: 1.0 / s["tau"]),
     "velocity": ("U0 = l0 / tau", lambda s: s["U0"]),
     "flux": ("U0 l0", lambda s: s["U0"] * s["l0"]),
     "pressure": ("P0", lambda s: s["P0"]),
@@ -57,6 +58,10 @@ CONVERSIONS = {
     "particles.diameter": "length",
     "particles.region.box": "length", "particles.region.pitch": "length",
     "particles.region.diameter": "length", "particles.region.velocity": "velocity",
+    "particles.insert.box": "length", "particles.insert.diameter": "length",
+    "particles.insert.velocity": "velocity", "particles.insert.rate": "rate",
+    "particles.insert.start": "time", "particles.insert.end": "time",
+    "particles.insert.every": "time",
     "particles.file.x": "length", "particles.file.y": "length",
     "particles.file.radius": "length", "particles.file.vx": "velocity",
     "particles.file.vy": "velocity",
@@ -83,7 +88,8 @@ CONVERSIONS = {
 }
 
 #: the arrays of tables whose keys :data:`CONVERSIONS` names
-ARRAY_TABLES = ("particles.region", "output.probe", "time.stop", "output.average")
+ARRAY_TABLES = ("particles.region", "particles.insert", "output.probe", "time.stop",
+                "output.average")
 
 #: keys that a darcy-units case may not give (P0 follows from Pe, eq. 2.18)
 DARCY_CONFLICTS = ("fluid.darcy.background_pressure",)

@@ -76,6 +76,8 @@ def case_activities(sim) -> list[Activity]:
     # the check runs every check_every steps and before anything is written
     out.append(BlowUpCheck(AnyOf(IterationInterval(t.check_every),
                                  *[a.schedule for a in out])))
+    from fvdem.run.activities.insert import insert_activities
+    out += insert_activities(sim)  # [[particles.insert]] (runs before the writers: order 5)
     out += [stop_from_case(s, k) for k, s in enumerate(case.stops)]
     from fvdem.run.activities.averages import average_activities
     out += average_activities(sim)  # [[output.average]]: sums checkpointed, VTK when written

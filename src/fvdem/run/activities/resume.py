@@ -73,7 +73,8 @@ def _verdict(case):
     ps = arrays.get("particles") or {}
     radii = np.asarray(case.initial["radius"])
     fixed0 = np.asarray(case.initial.get("fixed", np.zeros(len(radii), bool)), bool)
-    if "radius" in ps and not same_grains({"fixed": fixed0, **ps}, radii, fixed0):
+    if "radius" in ps and not same_grains({"fixed": fixed0, **ps}, radii, fixed0,
+                                          bool(getattr(case, "inserts", None))):
         return "cannot", (f"that run ({path.name}) holds {len(ps['radius'])} grains that differ "
                           f"from the case's {len(radii)} (number, radii or fixed grains): it "
                           "cannot be continued with this case"), None
@@ -179,15 +180,27 @@ def _key(k) -> str:
         else json.dumps(k)
 
 
-def same_grains(ps, radius, fixed) -> bool:
+def same_grains(ps, radius, fixed, inserted=False) -> bool:
     """Whether a checkpoint's grains ``ps`` are the case's (``radius``, ``fixed``), or a
-    subset of them by id (an outlet removed the others)."""
+    subset of them by id (an outlet removed the others); with ``inserted``
+    (``[[particles.insert]]``) also free grains of ids beyond the case's, each once."""
     r = np.asarray(ps["radius"])
-    if r.shape == np.shape(radius):
+    if r.shape == np.shape(radius) and not inserted:
         return np.array_equal(r, radius) and np.array_equal(ps["fixed"], fixed)
     ids = np.asarray(ps.get("id", []), dtype=np.int64)
-    return (ids.size == r.size and r.size < len(radius) and bool(np.all(np.diff(ids) > 0))
-            and ids.min(initial=0) >= 0 and ids.max(initial=-1) < len(radius)
+    n0 = len(radius)
+    old = ids < n0
+    if inserted:  # grains inserted during the run: free, ids above the case's, unique
+        new = ~old
+        if ids.size != r.size or np.unique(ids).size != ids.size or \
+                np.asarray(ps["fixed"], bool)[new].any():
+            return False
+        ids, r, fx = ids[old], r[old], np.asarray(ps["fixed"])[old]
+        if ids.size == n0:
+            return np.array_equal(r, radius) and np.array_equal(fx, fixed)
+        ps = {"id": ids, "radius": r, "fixed": fx}
+    return (ids.size == r.size and r.size < n0 and bool(np.all(np.diff(ids) > 0))
+            and ids.min(initial=0) >= 0 and ids.max(initial=-1) < n0
             and np.array_equal(r, np.asarray(radius)[ids])
             and np.array_equal(ps["fixed"], np.asarray(fixed)[ids]))
 
@@ -224,7 +237,7 @@ def _check_origin(path, meta, sim, changed) -> None:
 
 def _check_grains(path, arrays, sim):
     ps, p = arrays["particles"], sim.particles
-    if not same_grains(ps, p.radius, p.fixed):
+    if not same_grains(ps, p.radius, p.fixed, bool(getattr(sim.case, "inserts", None))):
         raise CaseError(f"{path}: holds {len(ps['radius'])} grains that differ from the "
                         f"case's {p.n} (number, radii or fixed grains); resume needs the case "
                         "the checkpoint was written with (or start again with --overwrite)")
