@@ -120,6 +120,40 @@ def test_bad_average_tables_are_one_line(make_case, table, why):
     assert len(ei.value.problems) == 1 and why in ei.value.problems[0]
 
 
+@pytest.mark.parametrize("window, first", [
+    ({"start": 1.0, "end": 2.0}, "t = 1 s"),                       # after the run's end
+    ({"start": 0.0021, "end": 0.0022, "every": 0.001}, "t = 0.003 s"),  # between samples
+])
+def test_a_window_without_a_sample_is_refused_at_load(case_dir, capsys, window, first):
+    """The adversarial probe F7: such a window wrote an empty VTK/average_<name>.pvd and
+    reading it back said the file was missing; now `fvdem check` refuses it (one line,
+    exit 2), and a window with one sample (0.002 s) is accepted."""
+    from fvdem.tools.cli import main
+    over = {"time.end": 0.004, "output.interval": 0.001}
+    d = case_dir("box", {**over, "output.average": [{"name": "w", "cells": [2, 2],
+                                                     **window}]})
+    assert main(["check", str(d)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'output.average[0]' (w)" in err[0] and "gets no sample" in \
+        err[0] and first in err[0], err
+    ok = case_dir("box", {**over, "output.average": [{"name": "w", "cells": [2, 2],
+                                                      "start": 0.0015, "end": 0.0025,
+                                                      "every": 0.001}]}, name="ok")
+    assert main(["check", str(ok)]) == 0
+
+
+def test_an_empty_average_file_is_explained(case_dir):
+    """A VTK/average_<name>.pvd without pieces (an older fvdem's, for a window with no
+    sample) is named as such by fvdem.read, not reported missing."""
+    d = case_dir("box", {"time.end": 0.004, "output.interval": 0.001})
+    (d / "VTK").mkdir()
+    (d / "VTK" / "average_late.pvd").write_text(
+        '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
+        "<Collection>\n</Collection>\n</VTKFile>\n")
+    with pytest.raises(fvdem.CaseError, match="holds no average: its \\[\\[output.average"):
+        fvdem.read(d).average("late")
+
+
 def test_without_gas_the_mesh_is_needed(make_case):
     with pytest.raises(fvdem.CaseError, match="needs 'cells' = \\[nx, ny\\]"):
         make_case("box", {"output.average": [{"name": "a"}]})

@@ -85,6 +85,24 @@ def test_pour_is_logged(poured):
      "'particles.region[0].pitch' applies to lattice fills"),
 ])
 def test_pour_errors_are_one_line(make_case, over, why):
+    _one_line(make_case, over, why)
+
+
+@pytest.mark.parametrize("over, why", [
+    # adversarial F10: both named the grain and "outside the domain", not the region
+    ({"particles.region": [{"fill": "pour", "box": [0.0, 0.0, 0.04, 0.004], "count": 900}]},
+     "'particles.region[0]': fill = \"pour\" of 900 grains would reach y = 0.3118 m even "
+     "packed hexagonally (0.9069), above the domain's top y = 0.06 m"),
+    ({"domain.boundaries.bottom": "outlet",
+      "particles.region": [{"fill": "pour", "box": BOX, "count": 10}]},
+     "'particles.region[0]': fill = \"pour\" presses its grains into the box's bottom "
+     "side, which is the domain's bottom side, domain.boundaries.bottom = 'outlet'"),
+])
+def test_pour_refusals_name_the_region(make_case, over, why):
+    _one_line(make_case, over, why)
+
+
+def _one_line(make_case, over, why):
     base = {"particles.region": [{"fill": "pour", "box": BOX, "count": 10}],
             "domain.size": [0.04, 0.06]}
     with pytest.raises(fvdem.CaseError) as ei:

@@ -279,6 +279,9 @@ def _validated(raw, file, cdir, overrides, problems, csv_scale) -> Case:
         from fvdem.particles.insert import insert_lines
         case.sizes += insert_lines(inserts, case.particles.diameter, case.time.end)
     resolve(case, f, problems)
+    if not problems and case.averages:
+        from fvdem.case.timing import check_average_samples
+        check_average_samples(case, f, problems)  # a window with no sample: refused
     if problems:
         raise CaseError(problems)
     sizing.check_case(case, problems)  # before a gas model is built (validate may build one)

@@ -221,3 +221,44 @@ def check_averages(averages, fluid, time, f, problems) -> None:
                             "be below 'end' (default: time.end)")
         if not (a.gas or a.grains) and not (a.gas is None and gas_ok):
             problems.append(f"{w}: averages nothing: give 'gas' or 'grains' fields")
+
+
+def first_sample_step(start, every, dt) -> int:
+    """The first step at or after ``start`` (s) on which a schedule every ``every`` s
+    (:class:`fvdem.run.activities.schedules.TimeInterval`: the first step at or after each
+    multiple of ``every``, by integer arithmetic on the step counter) is due."""
+    k0 = max(math.ceil(start / dt - 1e-9), 0)
+    r = every / dt
+    n = round(r)
+    if n >= 1 and abs(r - n) <= 1e-9 * max(r, 1.0):
+        return -(-k0 // n) * n
+
+    def index(k):
+        return math.floor(k / r + 1e-9)
+
+    if k0 == 0 or index(k0) != index(k0 - 1):
+        return k0
+    k = max(math.ceil((index(k0) + 1 - 1e-9) * r) - 1, k0)
+    while index(k) == index(k - 1):
+        k += 1
+    return k
+
+
+def check_average_samples(case, f, problems) -> None:
+    """Refuse an ``[[output.average]]`` window that would get no sample before the run's
+    end (its average would be an empty file): one line naming the table, the first
+    sample time it would get and the run's end (after dt and the intervals are known)."""
+    t = case.time
+    n_end = max(math.ceil(t.end / t.dt - 1e-9), 1)
+    for k, a in enumerate(case.averages):
+        every = a.every if a.every is not None else case.output.series_interval
+        end = min(a.end if a.end is not None else t.end, t.end)
+        step = first_sample_step(a.start, every, t.dt)
+        if step > n_end or step * t.dt > end + 1e-9:
+            problems.append(
+                f"{f}: 'output.average[{k}]' ({a.name}): the window [{a.start:g}, "
+                f"{a.end if a.end is not None else t.end:g}] s gets no sample: samples come "
+                f"every {every:g} s and the first at or after 'start' is at t = "
+                f"{step * t.dt:.6g} s, after the window's end or the run's (time.end = "
+                f"{t.end:g} s); move 'start' and 'end' inside the run or give a shorter "
+                "'every' (s)")

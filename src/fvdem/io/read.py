@@ -185,6 +185,11 @@ class Results:
     def _average(self, name, k):
         entries = self._index(f"average_{name}")
         if not entries:
+            pvd = self.path / "VTK" / f"average_{name}.pvd"
+            if pvd.is_file():  # written by an older fvdem for a window that got no sample
+                raise CaseError(f"{pvd}: holds no average: its [[output.average]] window "
+                                "got no sample during the run (fvdem now refuses such a "
+                                "window at load)")
             raise CaseError(f"{self.path}: no VTK/average_{name}.pvd (an [[output.average]] "
                             "is written when its window ends)")
         k = output_index(k)

@@ -24,6 +24,8 @@ import numpy as np
 
 __all__ = ["LOOSE", "MAX_FALLS", "QUENCH", "STILL", "pour", "pour_line", "pour_region"]
 
+#: the densest packing of equal discs, pi / (2 sqrt 3)
+HEX = math.pi / (2.0 * math.sqrt(3.0))
 #: area fraction of the loose column the grains are released from
 LOOSE = 0.35
 #: settled when the grains' rms speed is below this times sqrt(g d_mean) (frictionless
@@ -135,11 +137,48 @@ def pour_region(bx, rad, ep, er, pcfg, domain, contact, time, rng, k, file, prob
         problems.append(f"{file}: 'particles.region[{k}]': fill = \"pour\" needs a finite "
                         "contact time ([contact] stiffness and damping) to settle the grains")
         return None
+    (_, y0), (_, ly) = domain.origin, domain.size
+    least = bx[1] + math.pi * float((rad**2).sum()) / (HEX * (bx[2] - bx[0]))
+    if least > y0 + ly:  # not even a hexagonal packing fits: refused before the pour
+        problems.append(f"{file}: 'particles.region[{k}]': fill = \"pour\" of {rad.size} "
+                        f"grains would reach y = {least:.4g} m even packed hexagonally "
+                        f"({HEX:.4f}), above the domain's top y = {y0 + ly:g} m: lower "
+                        f"'count' or 'fraction', or widen 'box' = {list(bx)!r} (m)")
+        return None
     dt = t_c / time.steps_per_contact if isinstance(time.dt, str) else min(time.dt, t_c / 10)
     pos, info = pour(bx, rad, pcfg.density, law, domain.gravity, dt, rng, ep, er)
     if pos is None:
         problems.append(f"{file}: 'particles.region[{k}]': fill = \"pour\" {info}")
         return None
+    why = _outside(pos, rad, domain, pcfg, bx, info)
+    if why:
+        problems.append(f"{file}: 'particles.region[{k}]': fill = \"pour\" {why}")
+        return None
     if report is not None:
         report.append(pour_line(f"particles.region[{k}]", info))
     return pos
+
+
+def _outside(pos, rad, domain, pcfg, box, info) -> str | None:
+    """Why the poured grains do not fit the domain (None when they do): a bed above the
+    domain's top, or grains pressed (as a pour presses them into the spring walls of its
+    box) into a side of the domain that is not a spring wall."""
+    (x0, y0), (lx, ly) = domain.origin, domain.size
+    top = y0 + ly
+    if info["top"] > top + 1e-9 * ly:
+        return (f"settles {rad.size} grains into a bed up to y = {info['top']:.4g} m, above "
+                f"the domain's top y = {top:g} m: lower 'count' or 'fraction', or widen "
+                f"'box' = {list(box)!r} (m)")
+    b = domain.boundaries
+    tol = 1e-9 * max(lx, ly)
+    for side, gap in (("left", pos[:, 0] - rad - x0), ("right", x0 + lx - pos[:, 0] - rad),
+                      ("bottom", pos[:, 1] - rad - y0)):
+        kind = getattr(b, side)
+        if kind in ("wall", "periodic"):
+            continue  # pressed in by up to max_initial_overlap r: allowed (fill.py)
+        if (gap < -tol).any():
+            return (f"presses its grains into the box's {side} side, which is the domain's "
+                    f"{side} side, domain.boundaries.{side} = {kind!r}: a pour settles "
+                    "against spring walls, so it needs a \"wall\" there, or a box that "
+                    "starts inside the domain (e.g. on a row of fixed grains)")
+    return None
