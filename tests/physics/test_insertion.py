@@ -187,3 +187,16 @@ def test_a_gas_model_is_refused_in_one_line(make_case):
             {"box": [0.0, 0.032, 0.032, 0.064], "rate": 100.0}]})
     assert len(ei.value.problems) == 1 and "needs fluid.model = \"none\"" in \
         ei.value.problems[0]
+
+
+def test_an_indexed_override_and_the_resolved_case(case_dir):
+    """`--set particles.insert[0].rate=...` reaches the table; case.resolved.toml holds
+    the insertion (its keys are physics: a resume with another rate is refused)."""
+    d = case_dir("box", {**BASE, "particles.insert": [{**FEED, "end": 0.01}]})
+    case = fvdem.load_case(d, ["particles.insert[0].rate=500.0"])
+    assert case.inserts[0].rate == 500.0
+    assert case.resolved()["particles"]["insert"][0]["rate"] == 500.0
+    from fvdem.case.fingerprint import physics_fingerprint
+    a = physics_fingerprint(case)
+    b = physics_fingerprint(fvdem.load_case(d))
+    assert a != b
