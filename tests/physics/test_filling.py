@@ -97,8 +97,11 @@ def test_pour_errors_are_one_line(make_case, over, why):
       "particles.region": [{"fill": "pour", "box": BOX, "count": 10}]},
      "'particles.region[0]': fill = \"pour\" presses its grains into the box's bottom "
      "side, which is the domain's bottom side, domain.boundaries.bottom = 'outlet'"),
+    ({"particles.region": [{"fill": "pour", "box": [0.0, 0.0, 0.003, 0.06], "count": 5}]},
+     "'particles.region[0]': the pour fill's box [0.0, 0.0, 0.003, 0.06] m is narrower"),
 ])
 def test_pour_refusals_name_the_region(make_case, over, why):
+    """Adversarial F10 (both) and M5 (a narrow box was called a random fill's)."""
     _one_line(make_case, over, why)
 
 
