@@ -15,9 +15,16 @@ orifice where it falls below the midpoint between 1 and the bed's mean void frac
 that height away from the jet (the columns a jet width or more beside it), linearly
 interpolated between cell centres.
 
+:data:`TOLERANCE` is the agreement asserted (tests/studies/test_jet_spout.py): the
+measured L within a factor of two of Merry's, the looseness docs/studies/jet-bed.md
+states for this comparison (a slot across the slab's depth against round orifices into
+3-D beds; the threshold alone moves L by 0.55-0.95 of Merry's). :func:`figure` draws
+the void fraction up the jet and beside it with both penetrations
+(docs/studies/figures/jet-bed-penetration.png).
+
 Command line::
 
-    python -m fvdem_studies.jet_bed cases/jet-bed [--t-start 0.2]
+    python -m fvdem_studies.jet_bed cases/jet-bed [--t-start 0.2] [--figure PNG]
 """
 
 from __future__ import annotations
@@ -30,7 +37,10 @@ import numpy as np
 import fvdem
 from fvdem.grid.operators.faces import gas_side_faces
 
-__all__ = ["jet_penetration", "merry_penetration"]
+__all__ = ["TOLERANCE", "figure", "jet_penetration", "merry_penetration"]
+
+#: L_measured / L_merry asserted within [1 / TOLERANCE, TOLERANCE] (module docstring)
+TOLERANCE = 2.0
 
 
 def merry_penetration(d0, u0, d_p, rho_p, rho_g, g=9.81) -> float:
@@ -89,12 +99,41 @@ def jet_penetration(case_dir, t_start=0.2) -> dict:
             "eps_bed": e_bed, "y": y}
 
 
+def figure(res, path) -> None:
+    """The mean void fraction up the jet's columns and beside them against the height
+    above the orifice, with the measured penetration, Merry's and the band of
+    :data:`TOLERANCE` (a PNG at ``path``)."""
+    from fvdem_studies.plots import plt
+    y = res["y"] * 1e3
+    fig, ax = plt.subplots(figsize=(5.0, 4.0))
+    ax.plot(res["eps_jet"], y, "o-", ms=3, label="over the jet's columns")
+    ax.plot(res["eps_bed"], y, "s-", ms=3, label="a jet width or more beside it")
+    ax.plot(0.5 * (1.0 + res["eps_bed"]), y, ":", color="grey", label="threshold (midpoint)")
+    lm, lo = res["L_merry"] * 1e3, res["L_measured"] * 1e3
+    ax.axhspan(lm / TOLERANCE, lm * TOLERANCE, color="tab:green", alpha=0.12,
+               label=f"Merry (1975) x [1/{TOLERANCE:g}, {TOLERANCE:g}]")
+    ax.axhline(lm, color="tab:green", label=f"Merry (1975): L = {lm:.3g} mm")
+    ax.axhline(lo, color="tab:red", ls="--", label=f"measured: L = {lo:.3g} mm")
+    ax.set_xlabel("time-mean gas void fraction")
+    ax.set_ylabel("height above the orifice, mm")
+    ax.set_ylim(0, min(float(y.max()), 120.0))
+    ax.set_title(f"jet {res['u0']:.3g} m/s through {res['d0'] * 1e3:.3g} mm "
+                 f"({res['frames']} frames)", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", framealpha=0.9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("case")
     ap.add_argument("--t-start", type=float, default=0.2)
+    ap.add_argument("--figure", default=None, help="write the figure to this PNG")
     a = ap.parse_args(argv)
     res = jet_penetration(a.case, a.t_start)
+    if a.figure:
+        figure(res, a.figure)
     print(f"jet: d0 = {res['d0'] * 1e3:.3g} mm, u0 = {res['u0']:.3g} m/s, d_p = "
           f"{res['d_p'] * 1e3:.3g} mm; {res['frames']} frames from t = {a.t_start:g} s")
     print(f"penetration: measured {res['L_measured'] * 1e3:.3g} mm, Merry (1975) "
