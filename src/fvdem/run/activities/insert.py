@@ -11,7 +11,8 @@ through the project's series writer (atomic appends, cut back on a resume or a b
 rewind). Its state, the count placed of each table, is in every checkpoint and snapshot
 (:meth:`checkpoint_state`), so a resumed run places the same grains at the same places
 as the uninterrupted one; the first shortfall of a table (a full box) is a warning in the
-log, and the count owed but not placed is ``sim.summary()["inserted.owed"]``.
+log; ``sim.activities["insert"].total`` is the count placed and ``.last_owed`` the count
+owed but not placed at its last call.
 """
 
 from __future__ import annotations
