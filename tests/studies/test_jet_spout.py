@@ -13,9 +13,11 @@ Tolerances, and why (docs/studies/jet-bed.md, docs/studies/spouted-bed.md):
   a spout at the upper (the measured disagreement with a correlation of conical-base
   cylindrical columns, asserted so that it cannot drift unnoticed);
 * the gas volume balance of every gas step (inflow - outflow - gain of gas volume in the
-  cells) within the pressure solve's tolerance: ``fluid.simple.tolerance`` x cells of
-  the inflow (the solver's stopping rule is per cell); the grains' count and total mass
-  exactly (no outlet, no insertion: bit for bit).
+  cells) within the SIMPLE iterations' tolerance on the normalised mass residual,
+  ``fluid.simple.tolerance`` (1e-5) of the inflow (the top is a pressure side, so the
+  balance is the solver's, not round-off; measured 1.3e-9 for the jet, 0.5-1.9e-9 for
+  the spouts); the grains' count and total mass exactly (no outlet, no insertion: the
+  same bits at every gas step).
 """
 
 from __future__ import annotations
@@ -34,8 +36,7 @@ CASES = Path(__file__).resolve().parents[2] / "cases"
 
 
 def _gas_tolerance(case):
-    nx, ny = case.fluid.cells
-    return case.fluid.options.tolerance * nx * ny
+    return case.fluid.options.tolerance
 
 
 def _grains_kept(b, n0, m0):

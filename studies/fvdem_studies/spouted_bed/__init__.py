@@ -139,8 +139,9 @@ def figure(runs, mg, path) -> None:
     ax.set_xlabel("time-mean void fraction over the orifice")
     ax.set_ylabel("height, mm")
     ax.set_ylim(0, 110)
-    ax.set_title(f"Mathur & Gishler (1955): U_ms = {mg['ums']:.3g} m/s = jet "
-                 f"{mg['jet']:.3g} m/s (H = {mg['height'] * 1e3:.3g} mm)", fontsize=9)
+    ax.set_title(f"Mathur & Gishler (1955): U_ms = {mg['ums']:.3g} m/s over the column\n"
+                 f"= a jet of {mg['jet']:.3g} m/s (H = {mg['height'] * 1e3:.3g} mm, flow per "
+                 "depth kept); dotted: bed surface", fontsize=8)
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
