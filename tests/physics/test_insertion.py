@@ -200,3 +200,25 @@ def test_an_indexed_override_and_the_resolved_case(case_dir):
     a = physics_fingerprint(case)
     b = physics_fingerprint(fvdem.load_case(d))
     assert a != b
+
+
+def test_a_darcy_units_case_converts_the_insertion(tmp_path):
+    """units = "darcy": box and diameter in l0, velocity in U0, start/end/every in tau,
+    rate in 1/tau (docs/case-reference.md, the darcy-units table)."""
+    import shutil
+    from pathlib import Path
+    src = Path(__file__).resolve().parents[2] / "cases" / "darcy-falling-layer"
+    d = tmp_path / "dfl"
+    shutil.copytree(src, d, ignore=shutil.ignore_patterns("VTK", "postProcessing",
+                                                          "checkpoints", "*.py"))
+    feed = {"box": [0.0, 10.0, 60.0, 40.0], "rate": 2.0, "start": 1.0, "end": 3.0,
+            "every": 0.5, "velocity": [0.0, -1.0], "diameter": 2.0}
+    case = fvdem.load_case(d, {"fluid.model": "none", "particles.insert": [feed]})
+    sc, s = case.scales, case.inserts[0]
+    l0, tau, u0 = sc["l0"], sc["tau"], sc["U0"]
+    assert s.box == pytest.approx([0.0, 10.0 * l0, 60.0 * l0, 40.0 * l0], rel=1e-12)
+    assert s.diameter == pytest.approx(2.0 * l0, rel=1e-12)
+    assert s.velocity == pytest.approx([0.0, -u0], rel=1e-12)
+    assert (s.start, s.end, s.every) == pytest.approx((tau, 3.0 * tau, 0.5 * tau), rel=1e-12)
+    assert s.rate == pytest.approx(2.0 / tau, rel=1e-12)
+    assert ins.target(s, 3.0 * tau, s.end) == 4  # 2 grains per tau over 2 tau
