@@ -222,3 +222,22 @@ def test_a_darcy_units_case_converts_the_insertion(tmp_path):
     assert (s.start, s.end, s.every) == pytest.approx((tau, 3.0 * tau, 0.5 * tau), rel=1e-12)
     assert s.rate == pytest.approx(2.0 / tau, rel=1e-12)
     assert ins.target(s, 3.0 * tau, s.end) == 4  # 2 grains per tau over 2 tau
+
+
+def test_an_absurd_rate_fills_the_box_and_stops_there(make_case):
+    """rate = 1e9 grains/s: each insertion time tries at most what the box can hold, the
+    box fills (no overlap) and the run goes on; the rest stays owed."""
+    case = make_case("box", {**BASE, "particles.insert": [{**FEED, "rate": 1e9,
+                                                           "every": 0.001}],
+                             "time.end": 0.003})
+    sim = fvdem.Simulation(case, write=False)
+    sim.note = lambda level, msg: None
+    sim.run()
+    a = sim.activities["insert"]
+    p = sim.particles
+    assert 10 < a.total == p.n < 0.04 * 0.03 / (math.pi * 0.0015**2)
+    assert a.last_owed > 1e6
+    from scipy.spatial.distance import pdist
+    gap = pdist(p.position) - (p.radius[:, None] + p.radius[None, :])[
+        np.triu_indices(p.n, 1)]
+    assert gap.min() > -0.5 * p.radius.min()  # grains placed apart, then only pressed

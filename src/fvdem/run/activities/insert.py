@@ -47,6 +47,10 @@ class Insertion(Activity):
         self.seed = int(case.seed)
         self.n0 = len(case.initial["radius"])  # ids of inserted grains start here
         self.dspecs = [ins.spec_diameter(s, case.particles.diameter) for s in self.specs]
+        rmin = ins.insert_radii(self.specs, case.particles.diameter)[0::2]
+        #: the most grains of the smallest size a box can hold (discs of area pi r^2)
+        self.fit = [int(math.ceil((s.box[2] - s.box[0]) * (s.box[3] - s.box[1])
+                                  / (math.pi * r * r))) for s, r in zip(self.specs, rmin)]
         self.path = case.path / "postProcessing" / "inserted.csv" if sim.write else None
         self.csv = None
         self.placed = [0] * len(self.specs)
@@ -104,6 +108,7 @@ class Insertion(Activity):
         want = ins.target(s, t, end) - self.placed[k]
         if want <= 0:
             return
+        want = min(want, self.fit[k])  # more than the box can hold is never tried at once
         i0 = self.placed[k]
         d = ins.diameters(self.dspecs[k], self.seed, k, i0, i0 + want)
         p = sim.particles
