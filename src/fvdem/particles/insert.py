@@ -74,7 +74,7 @@ def target(spec, t, end) -> int:
 def diameters(dspec, seed, k, i0, i1) -> np.ndarray:
     """Diameters (m) of grains ``i0`` .. ``i1 - 1`` of insertion ``k``, (i1 - i0,)."""
     out = []
-    for b in range(i0 // BLOCK, (i1 - 1) // BLOCK + 1 if i1 > i0 else i0 // BLOCK):
+    for b in range(i0 // BLOCK, -(-i1 // BLOCK) if i1 > i0 else 0):  # blocks over [i0, i1)
         rng = np.random.default_rng([int(seed), _SALT_SIZE, int(k), b])
         d = sizes.sample(dspec, BLOCK, rng)
         lo, hi = max(i0 - b * BLOCK, 0), min(i1 - b * BLOCK, BLOCK)
