@@ -87,6 +87,11 @@ def test_gas_state_when_the_models_match(case_dir, tmp_path, model):
     f = r.fluid(r.index(0.02))
     sim = fvdem.Simulation(fvdem.load_case(dst), write=False)
     assert any("particles.state: gas pressure" in m for _, m in sim.notes)
+    # the state (with the gas file and the mesh) is one line of case.toml, as documented
+    line = [s for s in (dst / "case.toml").read_text().splitlines() if s.startswith("state =")]
+    assert len(line) == 1 and line[0].endswith(
+        '"state/fluid.npz", cells = [4, 8] }  # written by fvdem new --from --at: the state '
+        'to start from'), line
     if model == "darcy":
         assert np.array_equal(sim.fluid.pressure, f["pressure"])
     else:

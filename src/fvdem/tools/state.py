@@ -87,6 +87,9 @@ def new_from_state(src, dst, time) -> list[str]:
 
 
 def _toml_value(v) -> str:
+    """``v`` as one line of TOML (tomli_w writes arrays over several lines)."""
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     import tomli_w
     return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
 
