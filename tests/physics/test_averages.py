@@ -120,6 +120,18 @@ def test_bad_average_tables_are_one_line(make_case, table, why):
     assert len(ei.value.problems) == 1 and why in ei.value.problems[0]
 
 
+def test_an_empty_window_says_how_to_leave_the_averages_out(case_dir):
+    """A short trial run (`--set time.end=...`, `fvdem compare --set`) of a case whose
+    window starts later: the message gives the override that works."""
+    d = case_dir("twogas", {"output.average": [{"name": "a", "start": 0.015}]})
+    with pytest.raises(fvdem.CaseError) as ei:
+        fvdem.load_case(d, {"time.end": 0.01})
+    assert "--set 'output.average=[]'" in ei.value.problems[0]
+    from fvdem.case.load import parse_override
+    case = fvdem.load_case(d, dict([("time.end", 0.01), parse_override("output.average=[]")]))
+    assert case.averages == []
+
+
 def test_without_gas_the_mesh_is_needed(make_case):
     with pytest.raises(fvdem.CaseError, match="needs 'cells' = \\[nx, ny\\]"):
         make_case("box", {"output.average": [{"name": "a"}]})

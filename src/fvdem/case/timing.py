@@ -218,6 +218,7 @@ def check_averages(averages, fluid, time, f, problems) -> None:
         end = a.end if a.end is not None else time.end
         if not a.start < end:
             problems.append(f"{w}: the window [{a.start:g}, {end:g}] s is empty: 'start' must "
-                            "be below 'end' (default: time.end)")
+                            "be below 'end' (default: time.end); a shorter run can leave the "
+                            "averages out with --set 'output.average=[]'")
         if not (a.gas or a.grains) and not (a.gas is None and gas_ok):
             problems.append(f"{w}: averages nothing: give 'gas' or 'grains' fields")
