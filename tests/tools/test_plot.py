@@ -98,6 +98,19 @@ def test_plot_of_a_case_that_never_ran_is_one_line_and_writes_nothing(case_dir, 
     assert "no such case directory" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("command", ["plot", "snapshot"])
+def test_plot_of_a_sweep_folder_names_its_runs(case_dir, capsys, command):
+    """`fvdem plot CASE/sweep` (a folder of runs, no case.toml) said "run the case first:
+    fvdem run CASE/sweep", a command that cannot work; it now names the runs inside."""
+    d = case_dir("box", name="sweep/a=1")
+    capsys.readouterr()
+    assert main([command, str(d.parent)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a case directory (no case.toml)" in err
+    assert f"the case directories in it: a=1 (e.g. `fvdem {command} {d}`)" in err
+    assert not (d.parent / "plots").exists()
+
+
 @pytest.mark.parametrize("content", [b"", b"time [s],kinetic_energy [J]\n"])
 def test_plot_of_series_without_rows_is_one_line_and_writes_nothing(case_dir, capsys,
                                                                     content):

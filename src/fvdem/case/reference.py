@@ -127,8 +127,9 @@ name the region by its index, `particles.region[0]`, ...
   (area fraction of the box). Each grain is tried at 200 random places, then
   among the remaining free places (an exhaustive search); equal discs fill a box
   up to an area fraction of 0.53 (measured, docs/running.md "Filling"; the
-  jamming limit of random sequential addition is 0.547), and a box that cannot
-  take the grains is an error (use `"pour"` or `"hex"` for dense packs).
+  jamming limit of random sequential addition is 0.547), a `fraction` above 0.55
+  is refused at once, and a box that cannot take the grains is an error (use
+  `"pour"` or `"hex"` for dense packs).
 * `fill = "pour"`: the grains (`count` or `fraction`, as for random) fall from a
   loose column over the box's width and settle under gravity, without gas, before
   the run starts, onto the floor of the box and the grains placed before them:

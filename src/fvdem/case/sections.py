@@ -66,10 +66,11 @@ class Region:
     count: int | None = option(None, min=1, doc="Random or pour fill: number of grains.")
     fraction: float | None = option(None, min=0, max=0.91, min_open=True,
                                     doc="Random or pour fill: area fraction of the box the "
-                                        "grains' discs cover (instead of count). Random: at "
-                                        "most 0.52 for equal discs (measured; the jamming limit "
-                                        "of random sequential addition is 0.547); pour: the "
-                                        "settled bed's, ~0.8 (its height follows).")
+                                        "grains' discs cover (instead of count). Random: "
+                                        "refused above 0.55; equal discs jam at 0.53 (measured; "
+                                        "the jamming limit of random sequential addition is "
+                                        "0.547), so 0.52 is safe; pour: the settled bed's, "
+                                        "~0.8 (its height follows); 0.91 bounds both.")
     pitch: float | None = option(None, unit="m", min=0, min_open=True,
                                  doc="Lattice spacing (default: 1.0001 largest diameter).")
     fixed: bool = option(False, doc="The grains of this region never move.")

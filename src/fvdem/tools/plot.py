@@ -149,6 +149,19 @@ def _reinsertions(r, df, out):
     return _save(fig, out / "reinsertions.png", f"{r.path.name}: reinsertions (seed 3.4)")
 
 
+def not_a_case(path: Path, command: str) -> CaseError | None:
+    """The error for a folder without ``case.toml`` (a sweep's or compare's folder, a
+    typo), naming the case directories inside it; None for a case directory."""
+    if (path / "case.toml").is_file():
+        return None
+    runs = sorted(p.name for p in path.iterdir() if (p / "case.toml").is_file()) \
+        if path.is_dir() else []
+    inside = (f"; the case directories in it: {', '.join(runs[:6])}"
+              f"{', ...' if len(runs) > 6 else ''} (e.g. `fvdem {command} "
+              f"{shlex.quote(str(path / runs[0]))}`)") if runs else ""
+    return CaseError(f"{path}: not a case directory (no case.toml){inside}")
+
+
 def monitor_plots(case_dir, out=None) -> list[Path]:
     """Write the monitor plots of ``case_dir`` (module docstring) and return their paths.
 
@@ -161,6 +174,8 @@ def monitor_plots(case_dir, out=None) -> list[Path]:
     """
     r = Results(case_dir)
     if not r.series_names:  # nothing to plot: say so, and leave no empty plots/ behind
+        if (err := not_a_case(r.path, "plot")) is not None:
+            raise err
         raise CaseError(f"{r.path}: no postProcessing/*.csv series to plot (run the case "
                         f"first: fvdem run {shlex.quote(str(r.path))})")
     frames = {s: r.series(s) for s in r.series_names}

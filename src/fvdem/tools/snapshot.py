@@ -132,6 +132,9 @@ def snapshot(case_dir, time=None, field=None, out=None, dpi=130) -> Path:
 
     r = Results(case_dir)
     if not len(r.times):
+        from fvdem.tools.plot import not_a_case
+        if (err := not_a_case(r.path, "snapshot")) is not None:
+            raise err
         raise CaseError(f"{r.path}: no VTK output to draw (run the case first)")
     k = len(r.times) - 1 if time is None else r.index(time)
     t = float(r.times[k])
