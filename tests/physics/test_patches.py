@@ -146,6 +146,19 @@ def test_sinusoid_and_table_are_interpolated_as_given(case_dir):
                                                                 {"table": "inflow.csv"}}
 
 
+@pytest.mark.parametrize("text, row", [("0 0 1\n0.1 0 3\n", "0.1 0 3"),  # spaces (row 1: header)
+                                       ("t,u,v\n0,0,1\n0.1,0,3 m/s\n", "0.1,0,3 m/s")])
+def test_a_table_that_is_not_comma_separated_numbers_names_the_row(case_dir, text, row):
+    """An OpenFOAM or LAMMPS user writes the table with spaces: the one line says the
+    columns are comma-separated and shows the row it could not read."""
+    d = case_dir("bed", {"fluid.boundaries.bottom": {"velocity": {"table": "inflow.csv"}}},
+                 files={"inflow.csv": text})
+    with pytest.raises(fvdem.CaseError) as ei:
+        fvdem.load_case(d)
+    (line,) = ei.value.problems
+    assert f"in the row {row!r}: comma-separated columns t, u, v in s, m/s" in line, line
+
+
 def test_check_shows_patches_and_schedules(case_dir, capsys):
     d = case_dir("bed", {"fluid.boundaries.bottom": JET,
                          "fluid.boundaries.left": {"flux": {"mean": 0.0, "amplitude": 1e-5,

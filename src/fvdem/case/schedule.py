@@ -109,6 +109,14 @@ def parse_schedule(raw, m, where, file, problems, cdir=None, unit=""):
     return None
 
 
+def _float_text(x: str) -> bool:
+    try:
+        float(x)
+    except ValueError:
+        return False
+    return True
+
+
 def _num(x):
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
@@ -136,9 +144,11 @@ def _table(name, m, where, file, problems, cdir, allowed):
     try:
         data = np.array([[float(x) for x in r] for r in rows], dtype=float)
     except ValueError:
+        bad = next(r for r in rows if not all(_float_text(x) for x in r))
         problems.append(f"{file}: '{key}' = {name!r}: {path} holds a value that is not a "
-                        f"number (columns t, {'u, v' if m == 2 else 'q'} in s, "
-                        f"{'m/s' if m == 2 else 'm^2/s'})")
+                        f"number in the row {','.join(bad).strip()!r}: comma-separated "
+                        f"columns t, {'u, v' if m == 2 else 'q'} in s, "
+                        f"{'m/s' if m == 2 else 'm^2/s'} (one optional header line)")
         return None
     if data.ndim != 2 or data.shape[0] < 2 or data.shape[1] != m + 1 or \
             not np.all(np.isfinite(data)) or not np.all(np.diff(data[:, 0]) > 0):
