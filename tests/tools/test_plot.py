@@ -84,6 +84,9 @@ def test_cli_plot_and_snapshot(bed, tmp_path, capsys):
     empty = tmp_path / "empty"
     empty.mkdir()
     assert main(["snapshot", str(empty)]) == 2
+    assert "not a case directory (no case.toml)" in capsys.readouterr().err
+    (empty / "case.toml").write_text((bed.case.path / "case.toml").read_text())
+    assert main(["snapshot", str(empty)]) == 2  # a case that never ran
     assert "no VTK output" in capsys.readouterr().err
 
 
