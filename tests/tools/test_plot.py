@@ -84,6 +84,9 @@ def test_cli_plot_and_snapshot(bed, tmp_path, capsys):
     empty = tmp_path / "empty"
     empty.mkdir()
     assert main(["snapshot", str(empty)]) == 2
+    assert "not a case directory (no case.toml)" in capsys.readouterr().err
+    (empty / "case.toml").write_text((bed.case.path / "case.toml").read_text())
+    assert main(["snapshot", str(empty)]) == 2  # a case that never ran
     assert "no VTK output" in capsys.readouterr().err
 
 
@@ -96,6 +99,19 @@ def test_plot_of_a_case_that_never_ran_is_one_line_and_writes_nothing(case_dir, 
     assert sorted(p.name for p in d.iterdir()) == ["case.toml"]
     assert main(["plot", str(d / "missing")]) == 2
     assert "no such case directory" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["plot", "snapshot"])
+def test_plot_of_a_sweep_folder_names_its_runs(case_dir, capsys, command):
+    """`fvdem plot CASE/sweep` (a folder of runs, no case.toml) said "run the case first:
+    fvdem run CASE/sweep", a command that cannot work; it now names the runs inside."""
+    d = case_dir("box", name="sweep/a=1")
+    capsys.readouterr()
+    assert main([command, str(d.parent)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a case directory (no case.toml)" in err
+    assert f"the case directories in it: a=1 (e.g. `fvdem {command} {d}`)" in err
+    assert not (d.parent / "plots").exists()
 
 
 @pytest.mark.parametrize("content", [b"", b"time [s],kinetic_energy [J]\n"])
