@@ -134,17 +134,19 @@ def test_permeability_with_the_viscous_gas_does_not_depend_on_the_mesh(case_dir)
     """cases/permeability-simple at 2-D porosity 0.86, viscous gas, smoothed void fraction
     (slip "cell": a bed), on cells of 2 d, 1.25 d and 0.8 d: kappa (seed eq. 5.3) within 5 %
     of each other (issue 18.5; docs/coupling.md, "Permeability against the mesh"; measured
-    0.03 %). SIMPLEC on every mesh: "auto" picks SIMPLE on the 0.8 d cells, where this
-    viscous case diverges in its first gas step (residual 0.57 -> 1.6 in 100 iterations)."""
+    0.03 %). With algorithm = "auto", which picks SIMPLEC for the viscous gas on every mesh
+    (SIMPLE, its choice for cells under a grain, diverged on the 0.8 d cells in the first
+    gas step: residual 0.57 -> 1.6 in 100 iterations)."""
     base = tomllib.loads((PERM_CASE / "case.toml").read_text())
     region = {**base["particles"]["region"][0], "fraction": 0.14}
     kappas = []
     for cells in ([20, 30], [32, 48], [50, 75]):
         d = case_dir(base, {"fluid.cells": cells, "particles.region": [region],
-                            "fluid.simple.viscous": True, "fluid.simple.algorithm": "simplec",
+                            "fluid.simple.viscous": True,
                             "fluid.simple.coupling.void_fraction": "smoothed",
                             "time.end": 40.0}, name=f"perm-v-{cells[0]}")
         sim = fvdem.Simulation(fvdem.load_case(d), write=False)
+        assert sim.fluid.algorithm == "simplec"
         sim.step(20)
         kappas.append(permeability_simple(sim))
     assert max(kappas) / min(kappas) - 1 < 0.05

@@ -61,7 +61,8 @@ class SimpleFluid(SimpleOutput, FluidModel):
         self.bcs = as_closed(sides)
         viscous = bool(getattr(o, "viscous", False))
         grav = np.asarray(dom.gravity, float) if o.gas_gravity else np.zeros(2)
-        self.algorithm = self.choose_algorithm(o.algorithm, self.grid, self.mean_diameter)
+        self.algorithm = self.choose_algorithm(o.algorithm, self.grid, self.mean_diameter,
+                                               viscous)
         self.gas = SimpleGas(self.grid, self.depth, o.density, dict(fl.boundaries),
                              o.relax_velocity,
                              o.relax_pressure, o.tolerance, o.max_iterations, o.solver_tol,
@@ -95,15 +96,21 @@ class SimpleFluid(SimpleOutput, FluidModel):
         return float(c.width) if c.width is not None else DEFAULT_WIDTH * self.mean_diameter
 
     @staticmethod
-    def choose_algorithm(name, grid, diameter):
-        """``algorithm = "auto"``: SIMPLEC where a cell is at least one grain diameter wide.
+    def choose_algorithm(name, grid, diameter, viscous=False):
+        """``algorithm = "auto"``: SIMPLEC where a cell is at least one grain diameter wide,
+        and always for the viscous gas.
 
         Measured (benchmarks/simple.py): with cells of 1.5-5 grain diameters SIMPLEC needs
         half of SIMPLE's outer iterations; with cells of 1.2 diameters both need the same;
-        with cells smaller than a grain (0.6 d) SIMPLEC needs 1.5 times more.
+        with cells smaller than a grain (0.6 d) SIMPLEC needs 1.5 times more. The viscous
+        gas with SIMPLE diverged on cells of 0.8 d (the random array of
+        cases/permeability-simple: residual 0.57 -> 1.6 in its first gas step), SIMPLEC
+        converges there (tests/physics/test_coupling_viscous.py).
         """
         if name != "auto":
             return name
+        if viscous:
+            return "simplec"
         return "simplec" if min(grid.dx, grid.dy) >= diameter else "simple"
 
     # -- void fraction (seed 3.3.2) ---------------------------------------------

@@ -64,8 +64,9 @@ class SimpleOptions:
     algorithm: str = option("auto", choices=ALGORITHMS + ("auto",),
                             doc="pressure-velocity coupling: simple (seed), simplec (no "
                                 "pressure relaxation), piso (two corrections per iteration); "
-                                "auto: simplec where the cells are at least one grain diameter "
-                                "wide, else simple (fewer iterations, docs/simple.md)")
+                                "auto: simplec for the viscous gas and where the cells are at "
+                                "least one grain diameter wide, else simple (fewer iterations, "
+                                "docs/simple.md)")
     relax_velocity: float = option(0.9, doc="under-relaxation of the momentum equations",
                                    min=0, max=1, min_open=True)
     relax_pressure: float = option(0.8, doc="under-relaxation of the pressure correction "
