@@ -204,17 +204,20 @@ def inviscid_response(factors=(0.3, 1, 3, 10, 30, 100, 1000), cell=2.0, re=1.0):
         print(f"| {f:g} | {lam:.3f} | {seen:.3f} | {1 - lam:.3f} |", flush=True)
 
 
-def gas_step_cost(repeat=15):
-    """CPU seconds of one SIMPLE gas step of cases/tsuji-fluidized-bed with each coupling,
-    in one process, alternately, best of ``repeat`` (grains nudged between steps): the
-    coupling's cost without the DEM or the load of a shared machine in it."""
+def gas_step_cost(repeat=15, case_name="tsuji-fluidized-bed", couplings=None, quiet=False):
+    """CPU seconds of one SIMPLE gas step of ``cases/<case_name>`` with each coupling of
+    ``couplings`` ({name: overrides}, default :data:`COUPLINGS`), in one process,
+    alternately, best of ``repeat`` (grains nudged between steps): the coupling's cost
+    without the DEM or the load of a shared machine in it. Returns ``{coupling: {"s":
+    seconds, "iterations": mean outer iterations}}`` (and prints them unless
+    ``quiet``)."""
     import time
 
     from fvdem.models.base import get_model
     from fvdem.particles.set import ParticleSet
     models = {}
-    for name in ("cell", "smoothed"):
-        case = fvdem.load_case(ROOT / "cases" / "tsuji-fluidized-bed", COUPLINGS[name])
+    for name, ov in (couplings or COUPLINGS).items():
+        case = fvdem.load_case(ROOT / "cases" / case_name, ov)
         init = case.initial
         p = ParticleSet(init["position"], init["velocity"], init["radius"],
                         case.particles.density, init["fixed"])
@@ -224,15 +227,23 @@ def gas_step_cost(repeat=15):
             m.advance(p, dt, k * dt)
         models[name] = (m, p, dt)
     best = dict.fromkeys(models, np.inf)
+    its = {name: [] for name in models}
     for r in range(repeat):
         for name, (m, p, dt) in models.items():
             p.position[:, 1] += 1e-5 * np.sin(r + np.arange(p.n))
             t0 = time.thread_time()
             m.advance(p, dt, 1.0)
             best[name] = min(best[name], time.thread_time() - t0)
-    print("\nGas step of cases/tsuji-fluidized-bed (CPU, best of "
-          f"{repeat}): cell {best['cell'] * 1e3:.1f} ms, smoothed {best['smoothed'] * 1e3:.1f} "
-          f"ms, ratio {best['smoothed'] / best['cell']:.2f}")
+            its[name].append(m.last["iterations"])
+    out = {k: {"s": best[k], "iterations": float(np.mean(its[k]))} for k in models}
+    if quiet:
+        return out
+    cell = best.get("cell", np.nan)
+    print(f"\nGas step of cases/{case_name} (CPU, best of {repeat}, load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores): "
+          + ", ".join(f"{k} {v * 1e3:.2f} ms ({v / cell:.2f}x; {out[k]['iterations']:.1f} "
+                      "outer iterations)" for k, v in best.items()))
+    return out
 
 
 def permeability_table(name, ov, res):

@@ -56,6 +56,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fvdem.coupling.kernels import gaussian_cell_weights
+from fvdem.coupling.smoothing import kernels as K
 
 CUT = 3.0          # kernel truncated at CUT sigma along each axis (then normalised)
 SLIP_CAP = 2.0     # undisturbed slip at most SLIP_CAP x the slip seen
@@ -111,91 +112,96 @@ class KernelDeposition:
 
 
 def _filter_1d(n, h, sigma, cut=CUT):
-    """1-D filter (n x n, CSR): column j = the Gaussian centred on cell centre j integrated
-    over every cell within ``cut sigma``, with its mirror images in the two ends,
-    normalised to sum to one (the deposit of cell j conserved)."""
+    """1-D filter of n cells, banded: column j = the Gaussian centred on cell centre j
+    integrated over every cell within ``cut sigma``, with its mirror images in the two
+    ends, normalised to sum to one (the deposit of cell j conserved). Returns ``(lo, cnt,
+    wt)``: column j's entries ``wt[j, :cnt[j]]`` on cells ``lo[j] ...`` (the layout of
+    :mod:`fvdem.coupling.smoothing.kernels`)."""
     from scipy.special import erf
     xc = (np.arange(n) + 0.5) * h
     edges = np.arange(n + 1) * h
     reach = int(math.ceil(cut * sigma / h))
-    rows, cols, vals = [], [], []
+    lo = np.empty(n, dtype=np.int64)
+    cnt = np.empty(n, dtype=np.int64)
+    wt = np.zeros((n, min(2 * reach + 1, n)))
     s = 1.0 / (math.sqrt(2.0) * sigma)
     for j in range(n):
-        lo, hi = max(j - reach, 0), min(j + reach, n - 1)
-        e = edges[lo:hi + 2]
+        a, b = max(j - reach, 0), min(j + reach, n - 1)
+        e = edges[a:b + 2]
         c = xc[j]
         cdf = erf((e - c) * s) + erf((e + c) * s) + erf((e - (2 * n * h - c)) * s)
         w = 0.5 * np.diff(cdf)
-        rows.append(np.arange(lo, hi + 1))
-        cols.append(np.full(hi - lo + 1, j))
-        vals.append(w / w.sum())
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(n, n))
+        lo[j], cnt[j] = a, b - a + 1
+        wt[j, :b - a + 1] = w / w.sum()
+    return lo, cnt, wt
 
 
 class CellFilter:
     """The separable Gaussian cell filter F (cells x cells) of bandwidth ``width`` (m):
     ``spread(q) = Fx q Fy^T`` (a cell field's mass moved, conserved), ``gather(f) = Fx^T f
-    Fy`` (its transpose), q and f (nx, ny) or flat; both return (nx, ny)."""
-
-    #: meshes up to this many cells along an axis keep that axis' filter dense (faster)
-    DENSE_BELOW = 400
+    Fy`` (its transpose), q and f (nx, ny) or flat; both return (nx, ny). The two banded
+    1-D filters are built once (:attr:`bands`, the kernels' arguments
+    ``lox, cntx, wx, loy, cnty, wy``); :meth:`to_cells` and :meth:`to_grains` apply
+    ``F Omega^T`` and ``Omega F^T`` with the grains' bilinear weights of :meth:`cic`."""
 
     def __init__(self, grid, width):
         self.grid, self.sigma = grid, sigma_of(width)
-        fx = _filter_1d(grid.nx, grid.dx, self.sigma)
-        fy = _filter_1d(grid.ny, grid.dy, self.sigma)
-        fx, fy = (f.toarray() if f.shape[0] <= self.DENSE_BELOW else f for f in (fx, fy))
-        self.fx, self.fy = fx, fy
-        self.fxt = fx.T.copy() if isinstance(fx, np.ndarray) else fx.T.tocsr()
-        self.fyt = fy.T.copy() if isinstance(fy, np.ndarray) else fy.T.tocsr()
+        self.bands = (*_filter_1d(grid.nx, grid.dx, self.sigma),
+                      *_filter_1d(grid.ny, grid.dy, self.sigma), int(grid.nx), int(grid.ny))
+
+    def _fields(self, q):
+        q = np.asarray(q, dtype=float)
+        return np.ascontiguousarray(q.reshape(-1, self.grid.ncells))
 
     def spread(self, q):
-        q = np.asarray(q, dtype=float).reshape(self.grid.shape)
-        return np.asarray(self.fy @ (self.fx @ q).T).T
+        out = np.empty((1, self.grid.ncells))
+        K.filter_spread(self._fields(q), *self.bands, out)
+        return out.reshape(self.grid.shape)
 
     def gather(self, f):
-        f = np.asarray(f, dtype=float).reshape(self.grid.shape)
-        return np.asarray(self.fyt @ (self.fxt @ f).T).T
+        out = np.empty((1, self.grid.ncells))
+        K.filter_gather(self._fields(f), *self.bands, out)
+        return out.reshape(self.grid.shape)
 
-    def _apply_many(self, a, b, q):
-        nx, ny = self.grid.shape
-        m = q.shape[1]
-        t = (a @ q.reshape(nx, ny * m)).reshape(nx, ny, m).transpose(1, 0, 2)
-        t = (b @ t.reshape(ny, nx * m)).reshape(ny, nx, m).transpose(1, 0, 2)
-        return np.ascontiguousarray(t).reshape(nx * ny, m)
+    def cic(self, position):
+        """:func:`cic` of the grains at ``position`` on this filter's grid."""
+        return cic(self.grid, position)
 
-    def spread_many(self, q):
-        """:meth:`spread` of the m flat cell fields in the columns of q (ncells, m)."""
-        return self._apply_many(self.fx, self.fy, np.asarray(q, dtype=float))
+    def to_cells(self, omega, vals):
+        """``F Omega^T vals``: grain values vals (N, m) on the cells, (m, ncells)."""
+        vals = np.ascontiguousarray(vals, dtype=float)
+        out = np.empty((vals.shape[1], self.grid.ncells))
+        K.to_cells(*omega, vals, *self.bands, out)
+        return out
 
-    def gather_many(self, f):
-        """:meth:`gather` of the m flat cell fields in the columns of f (ncells, m)."""
-        return self._apply_many(self.fxt, self.fyt, np.asarray(f, dtype=float))
+    def to_grains(self, omega, f, out=None):
+        """``Omega F^T f``: cell fields f (m, ncells) at the grains, (N, m) (into out)."""
+        f = np.ascontiguousarray(f, dtype=float).reshape(-1, self.grid.ncells)
+        if out is None:
+            out = np.empty((omega[0].shape[0], f.shape[0]))
+        K.to_grains(*omega, f, *self.bands, out)
+        return out
+
+
+def cic(grid, position):
+    """Bilinear (cloud-in-cell) weights ``(cell, w)``, (N, 4) each, of the grains at
+    ``position`` (N, 2) on the cell centres (:func:`.kernels.cic_weights`): flat cell
+    indices and weights, rows summing to one; grains beyond the outer cell centres go to
+    the outer cells."""
+    pos = np.asarray(position, dtype=float).reshape(-1, 2)
+    cell = np.empty((pos.shape[0], 4), dtype=np.int64)
+    w = np.empty((pos.shape[0], 4))
+    K.cic_weights(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]),
+                  float(grid.origin[0]), float(grid.origin[1]), grid.dx, grid.dy,
+                  int(grid.nx), int(grid.ny), cell, w)
+    return cell, w
 
 
 def cic_matrix(grid, position):
-    """Bilinear (cloud-in-cell) weights of every grain on the cell centres, CSR (N x cells),
-    rows summing to one; grains beyond the outer cell centres go to the outer cells."""
-    pos = np.asarray(position, dtype=float).reshape(-1, 2)
-    n = pos.shape[0]
-    idx, wts = [], []
-    for ax, (o, h, m) in enumerate(((grid.origin[0], grid.dx, grid.nx),
-                                    (grid.origin[1], grid.dy, grid.ny))):
-        xi = (pos[:, ax] - o) / h - 0.5
-        i0 = np.floor(xi)
-        t = np.clip(xi - i0, 0.0, 1.0)
-        i0 = i0.astype(np.int64)
-        lo, hi = np.clip(i0, 0, m - 1), np.clip(i0 + 1, 0, m - 1)
-        idx.append((lo, hi))
-        wts.append((1.0 - t, t))
-    rows, cols, vals = [], [], []
-    for a in (0, 1):
-        for b in (0, 1):
-            rows.append(np.arange(n))
-            cols.append(idx[0][a] * grid.ny + idx[1][b])
-            vals.append(wts[0][a] * wts[1][b])
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+    """:func:`cic` as a CSR matrix Omega (N x cells) (tests, analysis)."""
+    cell, w = cic(grid, position)
+    n = cell.shape[0]
+    return sp.csr_matrix((w.ravel(), (np.repeat(np.arange(n), 4), cell.ravel())),
                          shape=(n, grid.ncells))
 
 
