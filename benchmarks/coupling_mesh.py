@@ -209,8 +209,8 @@ def gas_step_cost(repeat=15, case_name="tsuji-fluidized-bed", couplings=None, qu
     ``couplings`` ({name: overrides}, default :data:`COUPLINGS`), in one process,
     alternately, best of ``repeat`` (grains nudged between steps): the coupling's cost
     without the DEM or the load of a shared machine in it. Returns ``{coupling: {"s":
-    seconds, "iterations": mean outer iterations}}`` (and prints them unless
-    ``quiet``)."""
+    seconds, "iterations": mean outer iterations, "deposition": seconds of the
+    deposition (``update``) alone}}`` (and prints them unless ``quiet``)."""
     import time
 
     from fvdem.models.base import get_model
@@ -227,22 +227,29 @@ def gas_step_cost(repeat=15, case_name="tsuji-fluidized-bed", couplings=None, qu
             m.advance(p, dt, k * dt)
         models[name] = (m, p, dt)
     best = dict.fromkeys(models, np.inf)
+    dep = dict.fromkeys(models, np.inf)
     its = {name: [] for name in models}
     for r in range(repeat):
         for name, (m, p, dt) in models.items():
             p.position[:, 1] += 1e-5 * np.sin(r + np.arange(p.n))
             t0 = time.thread_time()
             m.advance(p, dt, 1.0)
-            best[name] = min(best[name], time.thread_time() - t0)
+            t1 = time.thread_time()
+            m.ex.update(p)   # the deposition alone, again (the same grains: same state)
+            t2 = time.thread_time()
+            best[name] = min(best[name], t1 - t0)
+            dep[name] = min(dep[name], t2 - t1)
             its[name].append(m.last["iterations"])
-    out = {k: {"s": best[k], "iterations": float(np.mean(its[k]))} for k in models}
+    out = {k: {"s": best[k], "iterations": float(np.mean(its[k])), "deposition": dep[k]}
+           for k in models}
     if quiet:
         return out
     cell = best.get("cell", np.nan)
     print(f"\nGas step of cases/{case_name} (CPU, best of {repeat}, load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores): "
           + ", ".join(f"{k} {v * 1e3:.2f} ms ({v / cell:.2f}x; {out[k]['iterations']:.1f} "
-                      "outer iterations)" for k, v in best.items()))
+                      f"outer iterations; deposition {dep[k] * 1e3:.2f} ms)"
+                      for k, v in best.items()))
     return out
 
 
