@@ -208,12 +208,10 @@ def cic_matrix(grid, position):
 def cic_variance(grid, position):
     """Variance (N, 2), m^2, of every grain's bilinear weights about the grain along x and
     y: ``t (1 - t) h^2`` (t the grain's place between two cell centres; 0 past the
-    outer centres, where one cell takes it all)."""
+    outer centres, where one cell takes it all; :func:`.kernels.cic_variance`)."""
     pos = np.asarray(position, dtype=float).reshape(-1, 2)
     out = np.empty_like(pos)
-    for ax, (o, h, m) in enumerate(((grid.origin[0], grid.dx, grid.nx),
-                                    (grid.origin[1], grid.dy, grid.ny))):
-        xi = (pos[:, ax] - o) / h - 0.5
-        t = np.where((xi < 0) | (xi > m - 1), 0.0, xi - np.floor(xi))
-        out[:, ax] = t * (1.0 - t) * h**2
+    K.cic_variance(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]),
+                   float(grid.origin[0]), float(grid.origin[1]), grid.dx, grid.dy,
+                   int(grid.nx), int(grid.ny), out)
     return out

@@ -57,6 +57,24 @@ def cic_weights(px, py, ox, oy, dx, dy, nx, ny, cell, w):
 
 
 @nb.njit(**JIT)
+def _axis_variance(x, o, h, n):
+    xi = (x - o) / h - 0.5
+    if xi < 0.0 or xi > n - 1:
+        return 0.0
+    t = xi - math.floor(xi)
+    return t * (1.0 - t) * (h * h)
+
+
+@nb.njit(**JIT)
+def cic_variance(px, py, ox, oy, dx, dy, nx, ny, out):
+    """Variance (N, 2), m^2, of every grain's bilinear weights along x and y into out:
+    ``t (1 - t) h^2``, 0 past the outer cell centres (one cell takes it all)."""
+    for p in range(px.size):
+        out[p, 0] = _axis_variance(px[p], ox, dx, nx)
+        out[p, 1] = _axis_variance(py[p], oy, dy, ny)
+
+
+@nb.njit(**JIT)
 def filter_spread(q, lox, cntx, wx, loy, cnty, wy, nx, ny, out):
     """``out = Fx q Fy^T`` of every field of q (m, nx * ny): cell deposits moved."""
     m = q.shape[0]
