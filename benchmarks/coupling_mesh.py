@@ -206,17 +206,19 @@ def inviscid_response(factors=(0.3, 1, 3, 10, 30, 100, 1000), cell=2.0, re=1.0):
 
 def gas_step_cost(repeat=15, case_name="tsuji-fluidized-bed", couplings=None, quiet=False):
     """CPU seconds of one SIMPLE gas step of ``cases/<case_name>`` with each coupling of
-    ``couplings`` ({name: overrides}, default :data:`COUPLINGS`), in one process,
-    alternately, best of ``repeat`` (grains nudged between steps): the coupling's cost
-    without the DEM or the load of a shared machine in it. Returns ``{coupling: {"s":
-    seconds, "iterations": mean outer iterations, "deposition": seconds of the
-    deposition (``update``) alone}}`` (and prints them unless ``quiet``)."""
+    ``couplings`` ({name: overrides}, default the three inviscid ones of :data:`COUPLINGS`),
+    in one process, alternately, best of ``repeat`` (grains nudged between steps): the
+    coupling's cost without the DEM or the load of a shared machine in it. Returns
+    ``{coupling: {"s": seconds, "iterations": mean outer iterations, "deposition":
+    seconds of the deposition (``update``) alone}}`` (and prints them unless ``quiet``)."""
     import time
 
     from fvdem.models.base import get_model
     from fvdem.particles.set import ParticleSet
     models = {}
-    for name, ov in (couplings or COUPLINGS).items():
+    couplings = couplings or {k: COUPLINGS[k]
+                              for k in ("cell", "smoothed", "smoothed-cell-slip")}
+    for name, ov in couplings.items():
         case = fvdem.load_case(ROOT / "cases" / case_name, ov)
         init = case.initial
         p = ParticleSet(init["position"], init["velocity"], init["radius"],
