@@ -237,16 +237,3 @@ def test_a_domain_far_from_zero_is_refused_naming_domain_origin(case_dir, capsys
     a, b = fvdem.read(d).series("dem"), fvdem.read(far).series("dem")
     assert b["kinetic_energy"].to_numpy() == pytest.approx(a["kinetic_energy"].to_numpy(),
                                                            rel=1e-9)
-
-
-# ------------------------------------------------------------ probe 12: no figure for slivers
-def test_check_gives_no_run_time_for_sliver_cells(case_dir, capsys):
-    d = case_dir("bed", {"time.end": 0.001})
-    assert main(["check", str(d), "--set", "fluid.cells=[1000000, 2]"]) == 0
-    out = capsys.readouterr().out
-    line = next(ln for ln in out.splitlines() if ln.startswith("estimate"))
-    assert line.startswith("estimate  none: warning: 'fluid.cells' = [1000000, 2] makes cells "
-                           "of aspect ratio 1e+06 (dx = 8.8e-08 m, dy = 0.088 m)")
-    assert main(["check", str(d)]) == 0  # 10 x 20 square cells: measured as before
-    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("estimate"))
-    assert "measured on" in line

@@ -209,6 +209,15 @@ def _patch(raw, k, side, where, file, gas, problems, cdir):
                         "in m along the side")
         return None
     body = {kk: v for kk, v in raw.items() if kk != "span"}
+    keys = ("span", "kind", *GAS_TABLES) if gas else ("span", "kind")
+    unknown = [kk for kk in body if kk not in keys]
+    if unknown:  # a typo is not a second value
+        import difflib
+        near = difflib.get_close_matches(str(unknown[0]), keys, n=1)
+        problems.append(f"{file}: unknown key '{key}.{unknown[0]}'"
+                        + (f" (did you mean '{key}.{near[0]}'?)" if near else "")
+                        + f" (allowed in a patch: {', '.join(keys)})")
+        return None
     if list(body) == ["kind"]:
         body = body["kind"]
         if isinstance(body, str) and body in GAS_TABLES:

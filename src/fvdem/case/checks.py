@@ -18,13 +18,32 @@ from fvdem.io.inputs import contact_scales
 from fvdem.case.boundaries import parse_side, side_extent
 from fvdem.particles.contact import check_section as check_contact
 
-__all__ = ["POSITION_PRECISION", "check_consistency", "check_precision", "resolve"]
+__all__ = ["MAX_CELL_ASPECT", "MAX_GAS_PRESSURE", "MAX_GAS_SPEED", "POSITION_PRECISION",
+           "check_consistency", "check_gas_values", "check_mesh", "check_precision", "resolve"]
 
 #: the coarsest float spacing of a coordinate in the domain, as a fraction of the smallest
 #: grain's diameter, that a run accepts: contact overlaps are ~1e-3 d and one step moves a
 #: grain ~1e-4 d, so coordinates far from 0 (``domain.origin = [1e12, 0]``: 1.2e-4 m steps,
 #: 4 % of a 3 mm grain) would round every update
 POSITION_PRECISION = 1e-9
+
+#: the longest gas cell a run accepts, as its length over its width: the pressure solvers
+#: stop converging on longer cells (benchmarks/sliver_cells.py, its table in
+#: benchmarks/results/sliver_cells.md: every solver of both models converged at aspect
+#: 300, SIMPLE's AMG with up to 258 of its 500 iterations; SIMPLE's AMG failed at 1000,
+#: Darcy's at 3000, both band solves at 10000; the probe's ``fluid.cells = [1000000, 2]``,
+#: aspect 1e6, ran 323 s and failed its first AMG solve)
+MAX_CELL_ASPECT = 300.0
+
+#: the fastest gas a boundary may give, m/s: both gas models are of a gas far below the
+#: speed of sound (SIMPLE incompressible, Darcy isothermal), 343 m/s in air at 20 C; this is
+#: Mach 2.9 in air, a number that is no inflow of any case but a typo or a unit slip
+#: (``velocity = [0, 1e300]`` failed inside the first linear solve, exit 4; 1e5 m/s did
+#: not converge)
+MAX_GAS_SPEED = 1000.0
+#: the largest boundary pressure, Pa: three times the pressure at the Earth's centre
+#: (3.6e11 Pa); beyond it the gas's arithmetic (pressure squares, 1e300) overflows first
+MAX_GAS_PRESSURE = 1e12
 
 
 def check_consistency(secs, regions, f, problems):
@@ -51,6 +70,8 @@ def check_consistency(secs, regions, f, problems):
         problems.append(f"{f}: give either 'contact.damping' (kg/s) or 'contact.restitution' "
                         "(0 < e <= 1), not both")
     check_contact(c, t.integrator, f, problems)  # friction keys
+    check_mesh(secs["fluid"], d, f, problems)  # sliver gas cells
+    check_gas_values(secs["fluid"], d, f, problems)  # absurd but finite inflows
     from fvdem.particles.walls import check_walls
     if c.walls is not None:
         check_walls(c, b, f, problems)  # [contact.walls]
@@ -93,6 +114,84 @@ def check_consistency(secs, regions, f, problems):
         if not counted and (r.count is not None or r.fraction is not None):
             problems.append(f"{f}: 'particles.region[{k}]': 'count' and 'fraction' apply to "
                             f"fill = \"random\"; a {r.fill} lattice fills its box at 'pitch' (m)")
+
+
+def check_mesh(fluid, domain, f, problems) -> None:
+    """Refuse gas cells longer than :data:`MAX_CELL_ASPECT` times their width (one line
+    naming 'fluid.cells', the cells' sizes, the limit and a mesh of square cells)."""
+    cells = getattr(fluid, "cells", None)
+    if fluid.model == "none" or not (isinstance(cells, (list, tuple)) and len(cells) == 2
+                                     and all(isinstance(c, int) and c >= 1 for c in cells)):
+        return
+    (lx, ly), (nx, ny) = domain.size, cells
+    dx, dy = lx / nx, ly / ny
+    if not (math.isfinite(dx) and math.isfinite(dy) and dx > 0 and dy > 0):
+        return
+    aspect = max(dx / dy, dy / dx)
+    if aspect > MAX_CELL_ASPECT * (1.0 + 1e-9):  # [300, 2] on a 1:2 box is 300.00000000000006
+        n = nx * ny  # as many cells, square
+        sx = max(2, round(math.sqrt(n * lx / ly)))
+        sy = max(2, round(sx * ly / lx))
+        problems.append(
+            f"{f}: 'fluid.cells' = {list(cells)!r} makes gas cells of aspect ratio "
+            f"{aspect:.3g} (dx = {dx:.3g} m, dy = {dy:.3g} m in 'domain.size' = "
+            f"{list(domain.size)!r} m): at most {MAX_CELL_ASPECT:g}, because the gas's "
+            "pressure solvers stop converging on longer cells (measured: SIMPLE's AMG "
+            "failed at aspect 1000, Darcy's at 3000, the band solves at 10000; "
+            "benchmarks/sliver_cells.py); choose "
+            f"cells in proportion to the domain, e.g. fluid.cells = [{sx}, {sy}] (square)")
+
+
+def _speed(patch, extent):
+    """The largest gas speed a patch's value gives, m/s (a flux spread over its span)."""
+    from fvdem.case.schedule import Schedule
+    v = patch.value
+    if isinstance(v, Schedule):
+        if v.sine_args is not None:
+            mean, amp, _ = v.sine_args
+            peak = [abs(m) + abs(a) for m, a in zip(mean, amp)]
+        else:
+            peak = list(np.abs(v.values).max(axis=0))
+    else:
+        peak = [abs(x) for x in (v if isinstance(v, tuple) else (v,))]
+    speed = math.hypot(*peak) if len(peak) == 2 else peak[0]
+    if patch.kind == "flux":  # m^2/s over the patch's length (the whole side for a side)
+        a, b = patch.span
+        if not (math.isfinite(a) and math.isfinite(b)):
+            a, b = extent
+        speed /= max(b - a, 1e-300)
+    return speed
+
+
+def check_gas_values(fluid, domain, f, problems) -> None:
+    """Refuse gas boundary values no gas model can run: speeds (velocity, wall_velocity,
+    flux over its patch, a table's or sinusoid's peak) above :data:`MAX_GAS_SPEED` and
+    pressures above :data:`MAX_GAS_PRESSURE` in magnitude (one line each, naming the key)."""
+    if fluid.model == "none":
+        return
+    for side, spec in (getattr(fluid, "boundaries", None) or {}).items():
+        whole = getattr(spec, "whole", True)
+        for k, p in enumerate(getattr(spec, "patches", ())):
+            if p.value is None:
+                continue
+            key = f"fluid.boundaries.{side}" + ("" if whole else f"[{k}]") + f".{p.kind}"
+            if p.kind == "pressure":
+                if abs(p.value) > MAX_GAS_PRESSURE:
+                    problems.append(f"{f}: '{key}' = {p.value:g} Pa is out of range: at most "
+                                    f"{MAX_GAS_PRESSURE:g} Pa in magnitude (three times the "
+                                    "pressure at the Earth's centre; a typo or a unit slip?)")
+                continue
+            speed = _speed(p, side_extent(domain, side))
+            if speed > MAX_GAS_SPEED:
+                what = ("its flux over the patch's length gives" if p.kind == "flux"
+                        else "gives")
+                unit = "m^2/s" if p.kind == "flux" else "m/s"
+                shown = p.value.describe() if hasattr(p.value, "describe") else (
+                    f"{list(p.value)!r}" if isinstance(p.value, tuple) else f"{p.value:g}")
+                problems.append(f"{f}: '{key}' = {shown} {unit} {what} a gas speed of "
+                                f"{speed:.3g} m/s: at most {MAX_GAS_SPEED:g} m/s (the gas "
+                                "models hold far below the speed of sound, 343 m/s in air; a "
+                                "typo or a unit slip?)")
 
 
 def check_precision(domain, radii, f, problems) -> None:

@@ -9,7 +9,9 @@ section, not another model's section the case also holds for ``fvdem compare``),
 ``time.dt``, ``time.fluid_every``, ``time.integrator``, and any key added to those
 sections later (a new key counts as physics until listed below). Three
 derived keys describe the grains: ``particles.count``, ``particles.free`` and
-``particles.radii_sha256`` (SHA-256 of the radii and fixed flags).
+``particles.radii_sha256`` (SHA-256 of the radii and fixed flags); for a gas side with an
+inflow table, ``fluid.boundaries.<side>.tables`` holds the file name and SHA-256 of its
+rows (an edited table changes the physics as an edited constant does).
 
 Left out, because a resumed run continues the same computation without them:
 
@@ -52,6 +54,9 @@ _ABSENT = object()
 
 #: physics keys added later, with the value every older run computed with
 ADDED_KEYS = {"fluid.simple.viscous": False, "fluid.simple.convection": "upwind"}
+#: the key (under ``fluid.boundaries.<side>``) of the inflow tables' contents; a checkpoint
+#: written before it was recorded (2026-12-25) lacks it, and its tables are not compared
+TABLES = "tables"
 
 
 def _excluded(key: str) -> bool:
@@ -101,7 +106,29 @@ def physics_fingerprint(case) -> dict[str, object]:
     fp["particles.count"] = int(radius.size)
     fp["particles.free"] = int((~fixed).sum())
     fp["particles.radii_sha256"] = hashlib.sha256(radius.tobytes() + fixed.tobytes()).hexdigest()
+    fp.update(_table_contents(case))
     return dict(sorted(as_json(fp).items()))
+
+
+def _table_contents(case) -> dict:
+    """``fluid.boundaries.<side>.tables``: for a side whose gas value (or a patch's) is an
+    inflow table, the file name and SHA-256 of the rows read (the resolved case names the
+    file only, so an edited table would resume silently)."""
+    from fvdem.case.schedule import Schedule
+    out = {}
+    if getattr(case.fluid, "model", "none") == "none":
+        return out
+    for side, spec in (getattr(case.fluid, "boundaries", None) or {}).items():
+        tables = []
+        for p in getattr(spec, "patches", ()):
+            v = p.value
+            if isinstance(v, Schedule) and v.sine_args is None:
+                rows = np.ascontiguousarray(np.column_stack([v.times, v.values]), np.float64)
+                digest = hashlib.sha256(rows.tobytes()).hexdigest()[:16]
+                tables.append(f"{v.source} sha256 {digest}")
+        if tables:
+            out[f"fluid.boundaries.{side}.{TABLES}"] = tables[0] if len(tables) == 1 else tables
+    return out
 
 
 def _units() -> dict[str, str]:
@@ -158,6 +185,8 @@ def fingerprint_changes(old: dict, new: dict) -> list[str]:
         if key not in old and key in new and any(k.startswith(key.rsplit(".", 1)[0] + ".")
                                                  for k in old):
             old[key] = default
+    if old and not any(k.endswith("." + TABLES) for k in old):  # older than the record
+        new = {k: v for k, v in new.items() if not k.endswith("." + TABLES)}
     changed = sorted(k for k in set(old) | set(new) if old.get(k, _ABSENT) != new.get(k, _ABSENT))
     units = _units() if changed else {}
     def text(v):

@@ -184,7 +184,7 @@ Values (each also the value of a patch):
 | `{{flux = q}}` | volume flow per unit depth into the domain through the side or patch, m^2/s |
 | `{{pressure = P}}` | gauge pressure P at the side, Pa |
 | `"outflow"` | SIMPLE only: zero normal gradient of the gas velocity (below) |
-| `"periodic"` | the side is joined to the opposite side (set both sides; whole sides only) |
+| `"periodic"` | Darcy only: the side is joined to the opposite side (both sides, whole) |
 
 A flux patch's flow is spread evenly over its faces. `"outflow"`: each face takes the
 superficial velocity of the face behind it, and with no pressure face anywhere the outflow

@@ -220,7 +220,7 @@ def build_initial(pcfg, regions, domain, cdir, seed, file, problems, csv_scale=(
                     else f"particles.region[{k}].diameter")
             if n == 0 or 2.0 * rmax > min(bx[2] - bx[0], bx[3] - bx[1]):
                 why = ("holds no grain" if n == 0 else "is narrower than the largest grain")
-                problems.append(f"{file}: 'particles.region[{k}]': the random fill's box "
+                problems.append(f"{file}: 'particles.region[{k}]': the {reg.fill} fill's box "
                                 f"{list(bx)!r} m {why} of '{dkey}' = {dspec!r} m"
                                 + (f" at fraction {reg.fraction:g}" if reg.count is None
                                    else "")

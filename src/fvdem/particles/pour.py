@@ -118,8 +118,11 @@ def pour_line(where: str, info: dict) -> str:
             f"speed {info['vrms']:.3g} m/s, still below {info['still']:.3g} m/s, fastest "
             f"{info['vmax']:.3g} m/s): "
             f"bed top y = {info['top']:.4g} m, area fraction {info['fraction']:.3f} of the "
-            f"box's width up to it, {info['bulk']:.3f} in the bulk (centres 2 largest "
-            "diameters above the floor to 3 below the top)")
+            f"box's width up to it, "
+            + (f"{info['bulk']:.3f} in the bulk (centres 2 largest diameters above the floor "
+               "to 3 below the top)" if math.isfinite(info["bulk"]) else
+               "no bulk fraction (the bed is less than 5 largest diameters deep: its centres "
+               "are all within 2 diameters of the floor or 3 of the top)"))
 
 
 def pour_region(bx, rad, ep, er, pcfg, domain, contact, time, rng, k, file, problems, report):

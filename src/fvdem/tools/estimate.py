@@ -38,10 +38,11 @@ OUTPUT_BYTES_PER_S = 50e6  # VTK + CSV writes, compressed XML through meshio
 FRAME_S = 0.01  # fixed cost of one output frame (two VTK pieces, their indexes, CSV rows)
 CHECKPOINT_S = 0.005  # fixed cost of one checkpoint (an uncompressed .npz, fsync)
 MAX_MEASURED = 2e5  # grains (or cells) above which the cost is modelled
-#: cells longer than wide (or wider than long) by more than this: the per-cell costs
-#: (measured on near-square cells) do not hold and the pressure solvers may not converge
-#: (``fluid.cells = [1000000, 2]`` in settling-box: modelled 19 s, the run took 323 s and
-#: then failed its first AMG solve), so no figure is given
+#: cells longer than wide (or wider than long) by more than this: the per-cell costs of
+#: the model (measured on near-square cells) do not hold (``fluid.cells = [1000000, 2]``:
+#: modelled 19 s, the run took 323 s and then failed its first AMG solve; such meshes,
+#: beyond ``fvdem.case.checks.MAX_CELL_ASPECT``, are now refused at load), so a mesh too
+#: large to measure gets no figure; one small enough is measured on itself as any other
 MAX_ASPECT = 100.0
 
 
@@ -286,13 +287,16 @@ def cell_aspect(case) -> float:
 def estimate_lines(case, budget=2.0) -> list[str]:
     """The ``fvdem check`` line(s) of the run-time estimate."""
     aspect = cell_aspect(case)
-    if aspect > MAX_ASPECT:
+    n = len(case.initial["radius"])
+    ncells = 0 if case.fluid.model == "none" else int(np.prod(case.fluid.cells))
+    if aspect > MAX_ASPECT and max(n, ncells) > MAX_MEASURED:
         (lx, ly), (nx, ny) = case.domain.size, case.fluid.cells
         return [f"estimate  none: warning: 'fluid.cells' = {list(case.fluid.cells)!r} makes "
                 f"cells of aspect ratio {aspect:.3g} (dx = {lx / nx:.3g} m, dy = "
-                f"{ly / ny:.3g} m); the costs measured on near-square cells do not hold "
-                f"there and the pressure solvers may not converge (above {MAX_ASPECT:g} no "
-                "figure is given): choose fluid.cells in proportion to domain.size"]
+                f"{ly / ny:.3g} m) on a mesh too large to measure quickly; the modelled "
+                f"costs of near-square cells do not hold there and the pressure solves need "
+                f"more iterations (above aspect {MAX_ASPECT:g} no modelled figure is given): "
+                "choose fluid.cells in proportion to domain.size"]
     e = estimate_run(case, budget)
     how = (f"measured on {e.measured_steps} DEM and {e.measured_gas_steps} gas steps"
            if e.method == "measured" else "modelled: too large to measure quickly, from "

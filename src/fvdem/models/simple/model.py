@@ -300,4 +300,6 @@ class SimpleFluid(SimpleOutput, FluidModel):
                                 "at every wall: use \"closed\")")
             if b.kind == "periodic":
                 problems.append(f"{case.file}: 'fluid.boundaries.{side}' = periodic is not "
-                                "supported by the SIMPLE model (closed, velocity, flux, pressure)")
+                                "supported by the SIMPLE model (allowed there: \"closed\", "
+                                "\"no-slip\", \"outflow\", {wall_velocity}, {velocity}, "
+                                "{flux}, {pressure}; the Darcy model has periodic sides)")
