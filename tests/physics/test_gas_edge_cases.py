@@ -1,10 +1,13 @@
 """Gas-model edge cases found in review: inflow balance, grain flux at sides, gas velocity,
 restarts through the driver. Cases: the "bed" base of tests/conftest.py with overrides."""
 
+import math
+
 import numpy as np
 import pytest
 
 import fvdem
+import fvdem.case.checks
 
 # the "bed" base of tests/conftest.py (a fixed lattice at mid-height in a 22 x 44 d box)
 # under the Darcy model with an inflow u at the bottom, as tests/physics/test_model_comparison.py
@@ -82,9 +85,13 @@ def test_resume_through_the_driver_is_bit_identical(case_dir, model):
 
 
 @pytest.mark.parametrize("solver", ["direct", "amg"])
-def test_absurd_inflow_is_a_convergence_error_not_a_traceback(make_case, solver):
+def test_absurd_inflow_is_a_convergence_error_not_a_traceback(make_case, solver,
+                                                               monkeypatch):
     """Issue 12: an inflow of 1e8 m/s ends in one ConvergenceError naming the time and what
-    to change, whichever pressure solver (it used to be a pyamg traceback)."""
+    to change, whichever pressure solver (it used to be a pyamg traceback). The loader now
+    refuses such inflows (fvdem.case.checks.MAX_GAS_SPEED); lifted here to reach the
+    solver."""
+    monkeypatch.setattr(fvdem.case.checks, "MAX_GAS_SPEED", math.inf)
     case = make_case("bed", {**FREE_BED, **inflow(1e8), "fluid.model": "simple",
                              "fluid.simple.pressure_solver": solver,
                              "fluid.simple.max_iterations": 20})
@@ -142,11 +149,14 @@ def test_darcy_non_finite_state_stops_at_once_with_the_time(scheme, solver):
 
 
 @pytest.mark.parametrize("model", ["simple", "darcy"])
-def test_solver_failures_are_one_line_and_exit_4_through_the_cli(case_dir, capsys, model):
+def test_solver_failures_are_one_line_and_exit_4_through_the_cli(case_dir, capsys, model,
+                                                                monkeypatch):
     """Row 15 of docs/reliability.md: a real solver failure (pyamg on an inflow of 1e8 m/s
     for SIMPLE, an inflow of 1e300 m/s overflowing Darcy's pressure) is one line on stderr
-    naming the time, no traceback, exit 4, and an ERROR line in log.fvdem."""
+    naming the time, no traceback, exit 4, and an ERROR line in log.fvdem (the loader's
+    refusal of such inflows, row 9f, lifted to reach the solvers)."""
     from fvdem.tools.cli import main
+    monkeypatch.setattr(fvdem.case.checks, "MAX_GAS_SPEED", math.inf)
     ov = {"fluid.model": model, "time.end": 0.005, "output.interval": 0.001,
           "fluid.boundaries.bottom": {"velocity": [0.0, 1e8 if model == "simple" else 1e300]},
           "fluid.simple": {"pressure_solver": "amg", "max_iterations": 20}}
