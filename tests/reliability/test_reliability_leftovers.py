@@ -162,3 +162,29 @@ def test_a_shallow_pour_has_no_nan_and_a_narrow_pour_box_is_a_pours(case_dir, ca
     assert main(["check", str(d), "--set", narrow]) == 2
     err = one_line(capsys)
     assert "the pour fill's box [0.0, 0.0, 0.003, 0.05] m is narrower" in err
+
+
+# ------------------------------------------------------------ the loader and CLI, once more
+def test_an_empty_region_table_and_a_negative_index_are_blamed_once(case_dir, capsys):
+    d = case_dir("box", {"time.end": 0.001})
+    assert main(["check", str(d), "--set", "particles.region={}"]) == 2
+    err = capsys.readouterr().err
+    assert "missing required key 'particles.region[0].fill'" in err
+    assert "no grains" not in err  # the region was given (and refused): not a second line
+    assert main(["check", str(d), "--set", "particles.region[-1].count=3"]) == 2
+    err = one_line(capsys)
+    assert err.startswith("error: --set: 'particles.region[-1].count': [-1] is not an index")
+
+
+def test_a_new_stopped_before_its_copy_is_in_place_leaves_nothing(case_dir, capsys,
+                                                                  monkeypatch):
+    from test_reliability_deletes import Interrupt
+    src = case_dir("box", {"time.end": 0.001}, name="src")
+    dst = src.parent / "copy"
+    with monkeypatch.context() as m:
+        stop = Interrupt(m, 0)  # the copy's rename into place
+        assert main(["new", str(dst), "--from", str(src)]) == 130
+    assert stop.fired and not dst.exists()
+    assert sorted(p.name for p in src.parent.iterdir()) == ["src"]  # no partial copy
+    assert main(["new", str(dst), "--from", str(src)]) == 0  # not "already exists"
+    assert (dst / "case.toml").read_bytes() == (src / "case.toml").read_bytes()

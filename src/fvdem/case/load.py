@@ -144,7 +144,7 @@ def _blame_overrides(problems, overrides) -> list[str]:
         names = [re.sub(r"\[\d+\]", "", q) for q in names]
         hit = next((key for key in overrides for q in names
                     if q == key or q.startswith(key + ".") or key.startswith(q + ".")), None)
-        if hit and ": " in line:
+        if hit and ": " in line and not line.startswith("--set"):  # "--set: ..." names it
             head, rest = line.split(": ", 1)
             line = f"{head} (--set {hit}): {rest}"
         out.append(line)
@@ -233,7 +233,7 @@ def _validated(raw, file, cdir, overrides, problems, csv_scale) -> Case:
 
     n_bad = len(problems)
     check_consistency(secs, regions, f, problems)
-    if n_bad and not regions and (raw.get("particles") or {}).get("region"):
+    if n_bad and not regions and (raw.get("particles") or {}).get("region") not in (None, []):
         # the regions were given but refused above: "no grains" would be a second, wrong line
         problems[:] = [p for p in problems if "no grains: give 'particles.file'" not in p]
     check_probes(arrays["output.probe"], secs["domain"], fluid, f, problems)

@@ -180,9 +180,20 @@ def cmd_new(a):
                         f"`fvdem new {src.resolve().parent / (src.resolve().name + '-copy')} "
                         f"--from {src}`")
     from fvdem.io.lock import LOCK_NAME  # a running source case's lock stays with it
-    # the outputs of runs, plots and studies (figures/, results/) stay with the source
-    shutil.copytree(src, dst, ignore=shutil.ignore_patterns(
-        *OUTPUTS, *NOT_COPIED, LOCK_NAME, ".*.deleting-*"))
+    # the outputs of runs, plots and studies (figures/, results/) stay with the source; the
+    # copy is made beside dst and renamed into place, so a copy stopped half-way (Ctrl-C, a
+    # full disk) never leaves a dst that looks whole and blocks the next `fvdem new`
+    import os
+    import uuid
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    part = dst.parent / f".{dst.name}.copying-{uuid.uuid4().hex[:8]}"
+    try:
+        shutil.copytree(src, part, ignore=shutil.ignore_patterns(
+            *OUTPUTS, *NOT_COPIED, LOCK_NAME, ".*.deleting-*", ".*.copying-*"))
+        os.rename(part, dst)
+    except BaseException:
+        shutil.rmtree(part, ignore_errors=True)
+        raise
     print(f"fvdem: created {dst} from {src}")
     return 0
 
