@@ -146,9 +146,11 @@ GROUPS = [
     ("39", "odd paths", "an unwritable or read-only directory: names file and what to do",
      [(R + "test_atomic.py", "test_unwritable_directory_names_the_file_and_what_to_do"),
       (R + "test_atomic.py", "test_read_only_directory_for_real")]),
-    ("40", "odd paths", "`fvdem new` into a nested folder of its source, or --at into it",
+    ("40", "odd paths", "`fvdem new` into a nested folder of its source, --at into it, "
+     "stopped before its copy is in place",
      [(RERUN, "test_a_plain_new_copies_once_and_a_nested_source_folder_is_refused"),
-      (RERUN, "test_new_at_a_time_into_its_own_source_is_refused")]),
+      (RERUN, "test_new_at_a_time_into_its_own_source_is_refused"),
+      (LEFT, "test_a_new_stopped_before_its_copy_is_in_place_leaves_nothing")]),
     # ---- numeric extremes
     ("41", "numeric extremes", "x = 1e300, r = 1e-300, density 1e-300, damping 1e300",
      [(ERR, "test_magnitudes_a_float_cannot_run_are_one_line"),
@@ -169,7 +171,8 @@ GROUPS = [
     ("46", "odd --set values", "malformed --set keys, an index out of range, the region hint",
      [(ERR, "test_override_with_a_malformed_key_is_one_line"),
       (ERR, "test_override_of_a_missing_region_names_the_count"),
-      (HINT, "test_a_region_key_without_its_index_hints_the_index")]),
+      (HINT, "test_a_region_key_without_its_index_hints_the_index"),
+      (LEFT, "test_an_empty_region_table_and_a_negative_index_are_blamed_once")]),
     ("47", "kill during resume", "an edited inflow table: refused on resume naming it",
      [(LEFT, "test_an_edited_inflow_table_is_refused_on_resume_naming_the_table"),
       (LEFT, "test_a_checkpoint_older_than_the_table_record_still_resumes")]),
@@ -252,16 +255,22 @@ class _Outcomes:
 
 
 def verdict(outcomes, tests):
-    """("held" | "failed" | "not run", n tests) of one group from the outcomes."""
+    """("held" | "failed" | "not run", "n tests") of one group from the outcomes: held when
+    none failed and one passed at least (a test skipped here, e.g. the real read-only
+    directory when running as root, is counted as skipped beside the others)."""
     seen = []
     for f, name, *part in tests:
         prefix = f"{f}::{name}"
         hits = [o for nid, o in outcomes.items() if (nid == prefix or nid.startswith(
             prefix + "[")) and (not part or part[0] in nid)]
         if not hits:
-            return "not run", len(seen)
+            return "not run", str(len(seen))
         seen += hits
-    return ("held" if all(o == "passed" for o in seen) else "failed"), len(seen)
+    passed, skipped = seen.count("passed"), seen.count("skipped")
+    n = f"{passed}" + (f" (+{skipped} skipped)" if skipped else "")
+    if passed + skipped < len(seen):
+        return "failed", n
+    return ("held" if passed else "not run"), n
 
 
 def table(outcomes, groups=GROUPS, extra=EXTRA):

@@ -35,3 +35,13 @@ def test_there_are_48_distinct_groups_and_the_table_counts_them():
     first = probes.GROUPS[0][3][0]
     outcomes[f"{first[0]}::{first[1]}"] = "failed"
     assert "47 of 48 probe groups held, 1 failed" in probes.table(outcomes, extra=[])
+
+
+def test_a_skip_beside_a_pass_holds_and_a_skip_alone_is_not_run():
+    tests = [("a.py", "test_x"), ("a.py", "test_y")]
+    assert probes.verdict({"a.py::test_x": "passed", "a.py::test_y": "skipped"}, tests) == \
+        ("held", "1 (+1 skipped)")
+    assert probes.verdict({"a.py::test_x": "skipped", "a.py::test_y": "skipped"}, tests)[0] \
+        == "not run"
+    assert probes.verdict({"a.py::test_x[1]": "passed", "a.py::test_x[2]": "failed",
+                           "a.py::test_y": "passed"}, tests) == ("failed", "2")
