@@ -72,6 +72,9 @@ def test_numba_compilation_is_left_out_of_the_estimate(make_case, monkeypatch):
     assert clock.total == done
 
     case = make_case("box", {"time.end": 0.05})
+    # the start-up is at least the process's age, which grows by the first estimate's own
+    # time (over 0.5 s on a loaded machine): both estimates count from their own start
+    monkeypatch.setattr(est, "_since_process_start", lambda: 0.0)
     base = estimate_run(case, budget=0.2)
     real_step = fvdem.Simulation.step
 
