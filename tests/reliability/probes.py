@@ -42,7 +42,8 @@ GROUPS = [
       (DEL, "test_clean_of_a_sweep_run_takes_its_marker_first")]),
     ("2", "two commands at once", "`fvdem run CASE` while CASE's sweep runs: only its own "
      "temporaries removed", [(DEL, "test_a_run_removes_only_its_own_temporaries")]),
-    ("3", "odd paths", "a lock that is a symlink, dangling link or hard link; O_EXCL|O_NOFOLLOW",
+    ("3", "odd paths", "a lock that is a symlink, dangling link or hard link; created "
+     "O_EXCL, O_NOFOLLOW",
      [(DEL, "test_a_lock_that_is_a_link_is_refused_and_nothing_written_through_it"),
       (DEL, "test_the_lock_is_created_exclusive_and_never_followed")]),
     ("4", "numeric extremes", "domain.origin = [1e12, 0]: refused; 1000 m: the run of origin 0",
