@@ -196,6 +196,11 @@ def output_error(exc: OSError, path=None, action: str = "write",
                 "somewhere writable with `fvdem new NEW --from CASE` and use that")
     elif code == _errno.ENOENT:
         hint = f"check that {folder} exists"
+    elif code in (_errno.EEXIST, _errno.ENOTDIR):  # `VTK` a file, say
+        hint = (f"{path} (or a folder above it) is a file where fvdem needs a folder: move "
+                f"it aside, {then}")
+    elif code == _errno.EISDIR:  # `log.fvdem` a folder, say
+        hint = f"{path} is a folder where fvdem writes a file: move it aside, {then}"
     else:
         hint = "check the disk and the file's permissions"
     return OutputError(path, f"cannot {action}: {tag}; {hint}", code)

@@ -144,9 +144,11 @@ GROUPS = [
     ("38", "odd paths", "no case.toml, a missing case directory for the lock",
      [(ERR, "test_missing_case_toml"),
       (R + "test_lock.py", "test_missing_case_directory_is_an_output_error")]),
-    ("39", "odd paths", "an unwritable or read-only directory: names file and what to do",
+    ("39", "odd paths", "an unwritable or read-only directory, a file where a folder belongs: "
+     "names the file and what to do",
      [(R + "test_atomic.py", "test_unwritable_directory_names_the_file_and_what_to_do"),
-      (R + "test_atomic.py", "test_read_only_directory_for_real")]),
+      (R + "test_atomic.py", "test_read_only_directory_for_real"),
+      (LEFT, "test_a_file_where_a_folder_belongs_says_so_and_the_command_runs")]),
     ("40", "odd paths", "`fvdem new` into a nested folder of its source, --at into it, "
      "stopped before its copy is in place",
      [(RERUN, "test_a_plain_new_copies_once_and_a_nested_source_folder_is_refused"),

@@ -7,6 +7,8 @@ bulk") and M5 (a pour's box refused as a "random fill's"); docs/reliability.md r
 
 from __future__ import annotations
 
+import shlex
+
 import pytest
 from test_reliability_resume import run
 
@@ -188,3 +190,21 @@ def test_a_new_stopped_before_its_copy_is_in_place_leaves_nothing(case_dir, caps
     assert sorted(p.name for p in src.parent.iterdir()) == ["src"]  # no partial copy
     assert main(["new", str(dst), "--from", str(src)]) == 0  # not "already exists"
     assert (dst / "case.toml").read_bytes() == (src / "case.toml").read_bytes()
+
+
+@pytest.mark.parametrize("name, is_dir, words", [
+    ("VTK", False, "is a file where fvdem needs a folder: move it aside"),
+    ("checkpoints", False, "is a file where fvdem needs a folder: move it aside"),
+    ("log.fvdem", True, "is a folder where fvdem writes a file: move it aside")])
+def test_a_file_where_a_folder_belongs_says_so_and_the_command_runs(case_dir, capsys, name,
+                                                                    is_dir, words):
+    """Was: "check the disk and the file's permissions" for EEXIST / EISDIR."""
+    d = case_dir("box", {"time.end": 0.002, "output.interval": 0.001})
+    (d / name).mkdir() if is_dir else (d / name).write_text("mine")
+    assert run(d) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{d / name}" in err and words in err
+    argv = shlex.split(err.split("then continue with `")[1].split("`")[0])
+    assert argv[:3] == ["fvdem", "run", str(d)]  # the verified continuation (row 6a)
+    (d / name).rename(d.parent / "aside")
+    assert main([*argv[1:], "--no-progress"]) == 0  # once moved aside, it runs
