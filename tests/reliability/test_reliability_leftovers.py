@@ -95,10 +95,10 @@ def test_an_absurd_value_in_an_inflow_table_and_a_moving_wall(case_dir, capsys):
     assert main(["check", str(d), "--set", "fluid.simple.viscous=true", "--set",
                  "fluid.boundaries.left={wall_velocity=[0.0, 1e300]}"]) == 2
     assert "'fluid.boundaries.left.wall_velocity' = [0.0, 1e+300] m/s" in one_line(capsys)
-    # a fast but possible jet (the jet-bed case blows 20 m/s) is accepted
+    # a fast but possible jet (the jet-bed case blows 15 m/s) is accepted
     assert main(["check", str(d), "--set",
-                 f"fluid.boundaries.bottom={{velocity=[0.0, {MAX_GAS_SPEED / 50:g}]}}"]) in (0, 4)
-    assert "at most" not in capsys.readouterr().err
+                 f"fluid.boundaries.bottom={{velocity=[0.0, {MAX_GAS_SPEED / 50:g}]}}"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 # ------------------------------------------------------------ F5: an edited inflow table
