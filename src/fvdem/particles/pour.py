@@ -123,7 +123,8 @@ def pour_line(where: str, info: dict) -> str:
             f"box's width up to it, "
             + (f"{info['bulk']:.3f} in the bulk (centres 2 largest diameters above the floor "
                "to 3 below the top)" if math.isfinite(info["bulk"]) else
-               "no bulk (the bed is less than 5 largest diameters deep)"))
+               "no bulk fraction (the bed is less than 5 largest diameters deep: its centres "
+               "are all within 2 diameters of the floor or 3 of the top)"))
 
 
 def pour_region(bx, rad, ep, er, pcfg, domain, contact, time, rng, k, file, problems, report):
