@@ -123,3 +123,42 @@ def test_fvdem_check_prints_them(case_dir, capsys):
     out = capsys.readouterr().out
     assert "U_mf = 1.772 m/s (Re_mf = 474.5; Wen & Yu 1966)" in out
     assert "U_t = 16.32 m/s" in out
+
+
+def test_a_varying_inflow_is_shown_over_the_run(make_case):
+    """A sinusoidal inflow (mean 2, amplitude 1 m/s) is given at t = 0 and as its range
+    over the run, [mean - amplitude, mean + amplitude] to 1e-4 (the new user's finding:
+    the t = 0 value alone said nothing of a pulsed bed)."""
+    case = make_case("bed", {**BED, "time.end": 0.5, "fluid.boundaries": {
+        "bottom": {"velocity": {"mean": [0.0, 2.0], "amplitude": [0.0, 1.0],
+                                "frequency": 10.0}},
+        "top": {"pressure": 0.0}}})
+    lines = fluidisation_lines(case)
+    band = next(s for s in lines if "inflow bottom over the run" in s)
+    lo, hi = (float(x) for x in re.search(r"from ([0-9.e+-]+) to ([0-9.e+-]+) m/s",
+                                          band).groups())
+    assert lo == pytest.approx(1.0, abs=1e-4) and hi == pytest.approx(3.0, abs=1e-4)
+    assert f"{1.0 / 1.7719:.3g}-{3.0 / 1.7719:.3g} U_mf (Wen-Yu)" in band
+    assert "it varies" in next(s for s in lines if s.startswith("gas       inflow bottom "))
+
+
+@pytest.mark.parametrize("edge, warned", [(0.0352, False), (0.037, True)])
+def test_a_patch_off_the_face_edges_is_warned_with_the_faces_it_covers(make_case, edge,
+                                                                      warned):
+    """Patches own the faces whose centres they hold (8.8 mm faces here): a 15 m/s jet
+    patch [0.037, 0.051] m covers the faces [0.0352, 0.0528] m, so its flow is 15 x
+    0.0176, not 15 x 0.014 m^2/s; a patch on face edges has no warning."""
+    from fvdem.tools.check import patch_span_lines
+    hi = 0.0528 if not warned else 0.051
+    case = make_case("bed", {**BED, "fluid.boundaries": {
+        "bottom": [{"span": [0.0, edge], "velocity": [0.0, 1.0]},
+                   {"span": [edge, hi], "velocity": [0.0, 15.0]},
+                   {"span": [hi, 0.088], "velocity": [0.0, 1.0]}],
+        "top": {"pressure": 0.0}}}, name=f"p{warned}")
+    lines = patch_span_lines(case)
+    if not warned:
+        assert lines == []
+        return
+    jet = next(s for s in lines if "bottom[1]" in s)
+    assert "cover [0.0352, 0.0528] m" in jet
+    assert f"15 m/s x 0.0176 m = {15 * 0.0176:.4g} m^2/s" in jet and "not x 0.014 m" in jet

@@ -86,6 +86,7 @@ def check_report(case, full=False, reproducible=False) -> list[str]:
         lines.append(f"fluid     model {case.fluid.model}, cells {case.fluid.cells}, "
                      f"gas step {case.time.dt * case.time.fluid_every:.4g} s")
         lines += coupling_lines(case)
+        lines += patch_span_lines(case)
         ramp = getattr(case.fluid.options, "ramp_time", 0.0) or 0.0
         for side, b in case.fluid.boundaries.items():
             lines.append(f"fluid     {side:<6} {b.describe()}"
@@ -138,8 +139,10 @@ def bed_packing(case):
 
 
 def _inflows(case):
-    """[(side, superficial velocity into the domain m/s, how it was given)]: one row per
-    velocity or flux side or patch (a time-varying value at t = 0, named as such)."""
+    """[(side, superficial velocity into the domain m/s, how it was given, (lowest, highest)
+    over the run or None)]: one row per velocity or flux side or patch; a time-varying value
+    at t = 0 with its range over [0, time.end]; a flux over the width of the mesh faces
+    its patch holds (the width the model spreads it on)."""
     out = []
     lx, ly = case.domain.size
     normal = {"bottom": (1, 1.0, lx), "top": (1, -1.0, lx), "left": (0, 1.0, ly),
@@ -150,24 +153,98 @@ def _inflows(case):
         axis, sign, length = normal[side]
         patches = getattr(b, "patches", None) or [b]
         whole = len(patches) == 1
-        for p in patches:
+        covers = _patch_faces(case, side, patches)
+        for k, p in enumerate(patches):
             kind = getattr(p, "kind", None)
             value = p.at(0.0) if hasattr(p, "at") else getattr(p, "value", None)
             span = getattr(p, "span", None)
             where = "" if whole or span is None else f" [{span[0]:g}, {span[1]:g}] m"
-            varying = " (at t = 0: it varies)" if not isinstance(
-                getattr(p, "value", None), (int, float, tuple, list, type(None))) else ""
+            varying = not isinstance(getattr(p, "value", None),
+                                     (int, float, tuple, list, type(None)))
             width = length if whole or span is None else float(span[1] - span[0])
+            if covers is not None and covers[k] is not None:
+                width = covers[k][1] - covers[k][0]
             if kind == "velocity" and isinstance(value, (tuple, list)):
-                u = sign * float(value[axis])
-                what = f"{where} velocity = {[float(v) for v in value]} m/s{varying}"
+                def u_at(t, p=p, sign=sign, axis=axis):
+                    return sign * float(p.at(t)[axis])
+                what = f"{where} velocity = {[float(v) for v in value]} m/s"
             elif kind == "flux" and isinstance(value, (int, float)):
-                u = float(value) / width
-                what = f"{where} flux = {value:g} m^2/s over {width:g} m{varying}"
+                def u_at(t, p=p, width=width):
+                    return float(p.at(t)) / width
+                what = f"{where} flux = {value:g} m^2/s over {width:g} m"
             else:
                 continue
-            if u > 0:
-                out.append((side, u, what.lstrip()))
+            u = u_at(0.0)
+            band = _over_the_run(case, p, u_at) if varying else None
+            if varying:
+                what += " at t = 0 (it varies)"
+            if u > 0 or (band is not None and band[1] > 0):
+                out.append((side, u, what.lstrip(), band))
+    return out
+
+
+def _over_the_run(case, patch, u_at):
+    """(lowest, highest) of a time-varying inflow over [0, time.end]: at the table's own
+    times and on 2001 even samples (a sinusoid's extremes to 1e-6 of its amplitude)."""
+    import numpy as np
+    end = float(case.time.end)
+    ts = np.linspace(0.0, end, 2001)
+    times = getattr(patch.value, "times", None)
+    if times is not None:
+        ts = np.concatenate([ts, times[(times >= 0.0) & (times <= end)]])
+    us = [u_at(float(t)) for t in ts]
+    return min(us), max(us)
+
+
+def _patch_faces(case, side, patches):
+    """[(c0, c1) m along the side covered by the gas faces each patch holds, or None], or
+    None for a whole side (grid.operators.faces.face_patches: a face belongs to the patch
+    holding its centre)."""
+    if len(patches) < 2 or getattr(patches[0], "span", None) is None:
+        return None
+    from fvdem.grid.operators.faces import face_patches
+    ox, oy = case.domain.origin
+    lx, ly = case.domain.size
+    nx, ny = (int(c) for c in case.fluid.cells)
+    n, s0, h = (ny, float(oy), ly / ny) if side in ("left", "right") else (nx, float(ox),
+                                                                          lx / nx)
+    owner = face_patches([p.span[1] for p in patches[:-1]], s0, h, n)
+    out = []
+    for k in range(len(patches)):
+        on = (owner == k).nonzero()[0]
+        out.append((s0 + h * on[0], s0 + h * (on[-1] + 1)) if on.size else None)
+    return out
+
+
+def patch_span_lines(case) -> list[str]:
+    """``warning`` lines for gas patches whose span does not fall on the mesh's face edges:
+    the model applies a patch on the faces whose centres it holds, so a velocity patch's
+    flow is its velocity times the faces' width, not the span's."""
+    out = []
+    for side, b in (case.fluid.boundaries or {}).items():
+        patches = getattr(b, "patches", None) or []
+        covers = _patch_faces(case, side, patches)
+        if covers is None:
+            continue
+        nfaces = int(case.fluid.cells[1 if side in ("left", "right") else 0])
+        h = (case.domain.size[1 if side in ("left", "right") else 0]) / nfaces
+        for k, (p, c) in enumerate(zip(patches, covers)):
+            if c is None:
+                continue
+            a, z = (float(v) for v in p.span)
+            if max(abs(c[0] - a), abs(c[1] - z)) <= 1e-6 * h:
+                continue
+            flow = ""
+            if p.kind == "velocity":
+                k_ax = 1 if side in ("bottom", "top") else 0
+                un = abs(float(p.at(0.0)[k_ax]))
+                flow = (f"; its inflow is {un:g} m/s x {c[1] - c[0]:.4g} m = "
+                        f"{un * (c[1] - c[0]):.4g} m^2/s per unit depth, not x "
+                        f"{z - a:.4g} m = {un * (z - a):.4g}")
+            out.append(f"warning   fluid.boundaries.{side}[{k}].span = [{a:g}, {z:g}] m: the "
+                       f"gas faces it holds ({h:.4g} m wide; a face belongs to the patch that "
+                       f"holds its centre) cover [{c[0]:.6g}, {c[1]:.6g}] m{flow}: put the "
+                       "span's ends on face edges or refine fluid.cells")
     return out
 
 
@@ -225,10 +302,16 @@ def fluidisation_lines(case) -> list[str]:
                      f"(K = {opts.kozeny:g}, no inertia) at void fraction {eps:.3f}")
     lines.append(f"gas       terminal velocity of the mean grain U_t = {ut:.4g} m/s (Re_t = "
                  f"{re_t:.4g}; Schiller & Naumann 1933 drag)")
-    for side, u, what in _inflows(case):
+    for side, u, what, band in _inflows(case):
         mult = ", ".join(f"{u / v:.3g} U_mf ({k})" for k, v in umf.items())
         lines.append(f"gas       inflow {side} {what}: superficial U = {u:.4g} m/s = {mult}, "
                      f"{u / ut:.3g} U_t")
+        if band is not None:
+            lo, hi = band
+            rng = ", ".join(f"{lo / v:.3g}-{hi / v:.3g} U_mf ({k})" for k, v in umf.items())
+            lines.append(f"gas       inflow {side} over the run (0 to {case.time.end:g} s): "
+                         f"superficial U from {lo:.4g} to {hi:.4g} m/s = {rng}, "
+                         f"{lo / ut:.3g}-{hi / ut:.3g} U_t")
     b = case.fluid.boundaries or {}
     pressures = {s: getattr(v, "value", None) for s, v in b.items()
                  if getattr(v, "kind", None) == "pressure"}
@@ -385,7 +468,9 @@ def _self_induced_lines(case, sigma) -> list[str]:
     estimate's range (lambda > LAMBDA_MAX of the gas)."""
     o = case.fluid.options
     d = float(case.mean_diameter)
-    for side, u, what in _inflows(case):
+    for side, u, what, _ in _inflows(case):
+        if u <= 0:
+            continue
         lam = self_induced_lambda(case, sigma, u, 1 if side in ("bottom", "top") else 0)
         viscous = bool(getattr(o, "viscous", False))
         if lam > LAMBDA_MAX[viscous]:
