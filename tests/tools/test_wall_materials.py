@@ -1,9 +1,8 @@
 """Wall materials (issue 20 item 3, src/fvdem/particles/walls.py): ``[contact.walls]`` and
 ``[contact.walls.<side>]`` parsed, resolved per side, checked, shown by ``fvdem check``.
 
-Today's contact kernels take one wall stiffness (applied) and the grains' damping and
-friction for every wall: other values are refused with one line until the kernels take
-the per-wall arrays (the kernel half of the item, with the contact-kernel rewrite).
+The contact kernels take each side's values (tests/physics/test_dem_wall_materials.py
+checks the physics); what is refused is contradictory or meaningless input, one line each.
 """
 
 from __future__ import annotations
@@ -41,9 +40,8 @@ def test_wall_stiffness_reaches_the_contact(make_case):
     assert case.critical["k"] == 4 * 6400.0 and case.critical["m_eff"] == pytest.approx(m)
 
 
-def test_per_side_values_resolve_over_the_common_table(make_case, monkeypatch):
-    # what the kernels will get once they take per-wall arrays (then nothing is refused)
-    monkeypatch.setattr("fvdem.particles.walls.KERNELS_TAKE_WALL_ARRAYS", True)
+def test_per_side_values_resolve_over_the_common_table(make_case):
+    # what the kernels get (ContactLaw's wall rows)
     case = make_case("box", {"contact.walls": {"restitution": 0.5, "friction": 0.0,
                                                "bottom": {"damping": 0.0}}})
     m = wall_materials(case.contact)
@@ -62,9 +60,7 @@ def test_check_shows_the_walls(make_case):
 
 
 @pytest.mark.parametrize("walls, why", [
-    ({"friction": 0.3}, "wall friction (left 0.3, right 0.3, bottom 0.3, top 0.3) differs"),
-    ({"restitution": 0.3}, "the wall damping (left, right, bottom, top) differs"),
-    ({"bottom": {"stiffness": 100.0}}, "'stiffness' differs between the spring walls"),
+    ({"friction": 0.3}, "wall friction (left, right, bottom, top) needs 'contact.damping_mode'"),
     ({"damping": 0.1, "restitution": 0.5}, "give either 'contact.walls.damping'"),
     ({"top": {"friction": 0.0}, "stiffness": -1.0}, "out of range"),
 ])
@@ -72,6 +68,24 @@ def test_refused_in_one_line(make_case, walls, why):
     with pytest.raises(fvdem.CaseError) as ei:
         make_case("box", {"contact.walls": walls})
     assert len(ei.value.problems) == 1 and why in ei.value.problems[0]
+
+
+def test_values_of_the_kernels_are_accepted(make_case):
+    case = make_case("box", {"contact.walls": {"restitution": 0.3, "bottom": {
+        "stiffness": 100.0, "friction": 0.4}}, "contact.damping_mode": "normal"})
+    assert case.critical["k"] == 6400.0  # the stiffest wall (m* = m) against the pair's
+
+
+def test_hertz_walls_take_no_stiffness_or_dashpot(make_case):
+    for key, value in (("stiffness", 1e4), ("damping", 0.01)):
+        with pytest.raises(fvdem.CaseError) as ei:
+            make_case("hertz-box", {"contact.walls": {"bottom": {key: value}}}, name=key)
+        assert len(ei.value.problems) == 1
+        assert f"'contact.walls.bottom.{key}' applies to 'contact.model' = \"hooke\"" \
+            in ei.value.problems[0]
+    case = make_case("hertz-box", {"contact.walls": {"restitution": 0.5}}, name="ok")
+    line = next(s for s in check_report(case) if s.startswith("walls "))
+    assert "bottom Hertz (grains' E*), e_w = 0.5, mu_w = 0.3" in line
 
 
 def test_side_table_needs_a_spring_wall(make_case):

@@ -53,7 +53,7 @@ def check_consistency(secs, regions, f, problems):
     check_contact(c, t.integrator, f, problems)  # friction keys
     from fvdem.particles.walls import check_walls
     if c.walls is not None:
-        check_walls(c, b, f, problems)  # [contact.walls]
+        check_walls(c, b, f, problems, t.integrator)  # [contact.walls]
     if isinstance(t.dt, str) and t.dt != "auto":
         problems.append(f"{f}: 'time.dt' = {t.dt!r} is not allowed (allowed: \"auto\" or a "
                         "number > 0 in s)")

@@ -104,18 +104,18 @@ def _wall_material(where):
     class WallMaterial:
         stiffness: float | None = option(None, unit="N/m", min=0, min_open=True,
                                          doc=f"Spring stiffness k_w of {where} (default: "
-                                             "contact.wall_stiffness, else stiffness).")
+                                             "contact.wall_stiffness, else stiffness; model = "
+                                             "hooke).")
         restitution: float | None = option(None, min=0, max=1, min_open=True,
                                            doc=f"Restitution e_w of a grain on {where} "
                                                "(instead of damping; default: the grains'; "
-                                               "today only the grains' value is accepted).")
+                                               "hertz: Tsuji's damping of e_w).")
         damping: float | None = option(None, unit="kg/s", min=0,
                                        doc=f"Dashpot eta_w of {where} (default: the grains'; "
-                                           "today only the grains' value is accepted).")
+                                           "model = hooke).")
         friction: float | None = option(None, min=0,
                                         doc=f"Coulomb friction mu_w of {where} (default: "
-                                            "contact.friction; today only that value is "
-                                            "accepted).")
+                                            "contact.friction; > 0 turns the grains).")
     return WallMaterial
 
 

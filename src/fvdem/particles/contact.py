@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 def zeta_from_restitution(e: float) -> float:
     """Damping ratio zeta giving restitution ``e`` in (0, 1]."""
@@ -66,6 +68,11 @@ class ContactLaw:
     tangential_damping_ratio : float or None, eta_t / eta_ij (default
         sqrt((2/7) k_t / k): the normal damping ratio, 2/7 for the default k_t)
     rolling_friction : float, mu_r: rolling torque limit mu_r R* F_n (0: none)
+    walls : None (every spring wall: k_w = ``wall_stiffness``, the grains' damping and
+        friction) or the per-side materials of :func:`fvdem.particles.walls.wall_materials`
+        (arrays in the order left, right, bottom, top: ``stiffness``, ``eta``, ``c_zeta``,
+        ``restitution``, ``friction``); hertz walls take the grains' E* and their own
+        restitution (Tsuji's alpha) and friction
     model : "hooke" (the linear spring above) or "hertz" (Hertz-Mindlin,
         :mod:`fvdem.particles.hertz`: then ``youngs_modulus`` E (Pa), ``poisson_ratio`` nu,
         ``restitution`` (Tsuji's damping) and ``impact_velocity`` (m/s, for t_c) are used,
@@ -78,7 +85,7 @@ class ContactLaw:
                  wall_stiffness=None, friction=0.0, tangential_stiffness=None,
                  tangential_stiffness_ratio=None, tangential_damping=None,
                  tangential_damping_ratio=None, rolling_friction=0.0, model="hooke",
-                 youngs_modulus=None, poisson_ratio=None, impact_velocity=1.0):
+                 youngs_modulus=None, poisson_ratio=None, impact_velocity=1.0, walls=None):
         self.model = model
         self.hertz = model == "hertz"
         self.estar = self.g8 = 0.0
@@ -125,10 +132,40 @@ class ContactLaw:
             self.eta_t_ratio = float(math.sqrt(KT_RATIO * self.kt_ratio)
                                      if tangential_damping_ratio is None
                                      else tangential_damping_ratio)
+        self._wall_materials(walls)
+
+    def _wall_materials(self, walls):
+        """Per-side wall arrays (left, right, bottom, top): k_w (N/m), eta_w (kg/s), c_zeta_w
+        (eta_w + c_zeta_w sqrt(k_w m)), mu_w; the grains' values where ``walls`` is None."""
+        self.wall_k = np.full(4, self.kw)
+        self.wall_eta = np.full(4, self.eta)
+        self.wall_cz = np.full(4, self.c_zeta)
+        self.wall_mu = np.full(4, self.mu)
+        if walls is None:
+            return
+        self.wall_mu[:] = walls["friction"]
+        if self.hertz:  # the grains' E*; Tsuji's alpha of each wall's restitution
+            from fvdem.particles import hertz as H
+            e = np.where(np.isfinite(walls["restitution"]), walls["restitution"], self.e)
+            self.wall_cz[:] = [H.alpha_from_restitution(float(x)) for x in e]
+            self.wall_eta[:] = 0.0
+            return
+        self.wall_k[:] = walls["stiffness"]
+        self.wall_eta[:] = walls["eta"]
+        self.wall_cz[:] = walls["c_zeta"]
+        self.kw = float(self.wall_k.max())
+        self.ktw = self.kt_ratio * self.kw
+
+    @property
+    def uniform_walls(self) -> bool:
+        """True when every side has the grains' damping and friction and one stiffness."""
+        return bool(np.all(self.wall_k == self.kw) and np.all(self.wall_eta == self.eta)
+                    and np.all(self.wall_cz == self.c_zeta) and np.all(self.wall_mu == self.mu))
 
     @property
     def frictional(self) -> bool:
-        """True when contacts carry tangential springs and grains rotate."""
+        """True when contacts between grains carry tangential springs and grains rotate
+        (a wall's own friction also turns the grains: ``DEMEngine`` looks at its sides)."""
         return self.mu > 0.0
 
     @property
@@ -140,34 +177,40 @@ class ContactLaw:
     def rows(self):
         """The packed parameters of the contact kernels: the pairs' row (NPARAM,) and one
         row per wall side (4, NWALL), index names in :mod:`fvdem.particles.submodels.kernels`
-        (the same material for every side today; per-wall materials are rows of their own)."""
-        import numpy as np
-
+        (each side's material: k_w, k_t,w = (k_t / k) k_w, its damping law and mu_w)."""
         from fvdem.particles.submodels import kernels as SK
         code = SK.HERTZ if self.hertz else SK.HOOKE
         pair = np.array([code, self.k, self.kt, self.eta_t_abs, self.eta_t_ratio, self.mu,
                          self.mu_roll, self.estar, self.g8], dtype=np.float64)
         wall = np.zeros((4, SK.NWALL))
         wall[:, : SK.NPARAM] = pair
-        wall[:, SK.CK], wall[:, SK.CKT] = self.kw, self.ktw
-        wall[:, SK.WETA], wall[:, SK.WCZ] = self.eta, self.c_zeta
+        wall[:, SK.CK], wall[:, SK.CKT] = self.wall_k, self.kt_ratio * self.wall_k
+        wall[:, SK.WETA], wall[:, SK.WCZ] = self.wall_eta, self.wall_cz
+        wall[:, SK.CMU] = self.wall_mu
         return pair, wall
+
+    def wall_rows(self):
+        """(4, 3) [k_w (N/m), eta_w (kg/s), c_zeta_w] per side, for the frictionless kernel."""
+        return np.column_stack((self.wall_k, self.wall_eta, self.wall_cz))
 
     @classmethod
     def from_section(cls, c) -> ContactLaw:
         """The law of a case's ``[contact]`` section (:class:`fvdem.case.sections.Contact`)."""
-        walls = getattr(c, "walls", None)  # [contact.walls] stiffness: one for all walls
+        from fvdem.particles.walls import wall_materials
+        walls = getattr(c, "walls", None)  # [contact.walls]: per-side materials
         kw = c.wall_stiffness if getattr(walls, "stiffness", None) is None else walls.stiffness
         return cls(c.stiffness, c.damping, c.restitution, c.damping_mode, kw,
                    c.friction, c.tangential_stiffness, c.tangential_stiffness_ratio,
                    c.tangential_damping, c.tangential_damping_ratio, c.rolling_friction,
-                   c.model, c.youngs_modulus, c.poisson_ratio, c.impact_velocity)
+                   c.model, c.youngs_modulus, c.poisson_ratio, c.impact_velocity,
+                   walls=None if walls is None else wall_materials(c))
 
-    def pair_zeta(self, m_eff: float, k: float | None = None) -> float:
-        """Damping ratio of a pair of reduced mass ``m_eff``."""
+    def pair_zeta(self, m_eff: float, k: float | None = None, eta=None, c_zeta=None) -> float:
+        """Damping ratio of a pair of reduced mass ``m_eff`` (a wall: its k, eta, c_zeta)."""
         k = self.k if k is None else k
-        eta = self.eta + self.c_zeta * math.sqrt(k * m_eff)
-        return damping_ratio(k, eta, m_eff)
+        eta = self.eta if eta is None else eta
+        c_zeta = self.c_zeta if c_zeta is None else c_zeta
+        return damping_ratio(k, eta + c_zeta * math.sqrt(k * m_eff), m_eff)
 
     def critical(self, m_min: float, r_min: float | None = None) -> dict:
         """Contact time, zeta and restitution of the stiffest, lightest pair.
@@ -185,10 +228,12 @@ class ContactLaw:
         """
         if self.hertz:
             return self._critical_hertz(m_min, r_min)
-        cands = [(self.k, m_min / 2.0), (self.kw, m_min)]
+        cands = [(self.k, m_min / 2.0, self.eta, self.c_zeta)]
+        cands += [(float(k), m_min, float(e), float(c))  # each wall side, m* = m
+                  for k, e, c in zip(self.wall_k, self.wall_eta, self.wall_cz)]
         best = None
-        for k, m in cands:
-            z = self.pair_zeta(m, k)
+        for k, m, eta, cz in cands:
+            z = self.pair_zeta(m, k, eta, cz)
             tc = contact_time(k, m, z)
             if best is None or tc < best["t_c"]:
                 best = dict(t_c=tc, zeta=z, restitution=restitution(z), m_eff=m, k=k)

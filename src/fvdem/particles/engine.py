@@ -101,8 +101,12 @@ class DEMEngine:
         if integrator not in ("verlet", "seed"):
             raise ValueError(f"integrator must be 'verlet' or 'seed', got {integrator!r}")
         self.integrator = integrator
-        # friction or Hertz: the general contact kernels (half list, history, rotation)
-        self.frictional = bool(law.general)
+        self._wall_rows = law.wall_rows()  # frictionless kernel: k_w, eta_w, c_zeta_w per side
+        # friction (of grains or of a spring wall) or Hertz: the general contact kernels
+        # (half list, history, rotation)
+        rough = any(law.wall_mu[s] > 0.0 and self.kinds[s] in (K.WALL, K.PATCHED)
+                    for s in range(4))
+        self.frictional = bool(law.general or rough)
         if self.frictional and integrator != "verlet":
             raise ValueError("friction and Hertz need integrator 'verlet' (the seed's scheme "
                              "is kept for the frictionless seed model)")
@@ -225,8 +229,8 @@ class DEMEngine:
             frictional_forces(self, vel, want_stats, h, dt_spring)
         else:
             K.forces(p.position, vel, p.radius, p.mass, p.fixed, self.nstart, self.nbr, self.etp,
-                     law.k, law.eta, law.c_zeta, law.mode_code, self.per_x, self.per_y,
-                     self.lx, self.ly, self.dt_edge, self.reach, self.bounds, self.kinds, law.kw,
+                     law.k, self._wall_rows, law.mode_code, self.per_x, self.per_y,
+                     self.lx, self.ly, self.dt_edge, self.reach, self.bounds, self.kinds,
                      p.force, self.stats, want_stats, p.velocity, p.fluid_force, self.gx,
                      self.gy, h)
         if want_stats:

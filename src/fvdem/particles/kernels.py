@@ -256,10 +256,9 @@ def _scan(s, ps, rs, ims, sc, order, cell_start, ncx, ncy, rowmajor, per_x, per_
 
 
 @nb.njit(parallel=True, **JIT)
-def forces(pos, vd, radius, mass, fixed, nstart, nbr, etp, k, eta, c_zeta, mode,  # noqa: C901
-           per_x, per_y,
-           lx, ly, dt_edge, reach, bounds, kinds, kw, force, stats, want_stats, vel, ext, gx, gy,
-           h):
+def forces(pos, vd, radius, mass, fixed, nstart, nbr, etp, k, wm, mode,  # noqa: C901
+           per_x, per_y, lx, ly, dt_edge, reach, bounds, kinds, force, stats, want_stats, vel,
+           ext, gx, gy, h):
     """Contact and spring-wall forces of every grain, then (h > 0) the closing half kick.
 
     Parameters
@@ -268,11 +267,13 @@ def forces(pos, vd, radius, mass, fixed, nstart, nbr, etp, k, eta, c_zeta, mode,
     radius, mass, fixed : (N,) grain data
     nstart, nbr, etp : neighbour list (CSR, each grain's neighbours sorted by index) and
         each entry's dashpot coefficient eta_ij, kg/s
-    k, eta, c_zeta, mode : contact law (see module docstring)
+    k, mode : contact law (see module docstring)
+    wm : (4, 3) per wall side [k_w (N/m), eta_w (kg/s), c_zeta_w]: the wall's dashpot is
+        eta_w + c_zeta_w sqrt(k_w m) (a wall has infinite mass)
     per_x, per_y, lx, ly : periodic axes and periods, m
     dt_edge : step for the contact-edge weight (0 disables), s
     reach : largest distance beyond r_i + r_j the edge weight may look, m
-    bounds, kinds, kw : domain (xmin, xmax, ymin, ymax), side codes, wall stiffness N/m
+    bounds, kinds : domain (xmin, xmax, ymin, ymax), side codes
     force : (N,2) out, N; stats : (N,3) out [grain contacts, largest overlap / radius,
         wall contacts]
     vel, ext, gx, gy, h : v += h ((force + ext)/m + g) for free grains when h > 0
@@ -329,7 +330,6 @@ def forces(pos, vd, radius, mass, fixed, nstart, nbr, etp, k, eta, c_zeta, mode,
                     ovmax = ov
         nwall = 0
         if not fixed[i]:
-            etw = eta + c_zeta * np.sqrt(kw * mass[i])
             for side in range(4):
                 is_wall, delta, nx, ny = wall_contact(kinds, bounds, side, xi, yi, ri)
                 if not is_wall:
@@ -347,6 +347,8 @@ def forces(pos, vd, radius, mass, fixed, nstart, nbr, etp, k, eta, c_zeta, mode,
                 else:
                     dvx = vxi
                     dvy = vyi
+                kw = wm[side, 0]
+                etw = wm[side, 1] + wm[side, 2] * np.sqrt(kw * mass[i])
                 fx += w * (kw * delta * nx - etw * dvx)
                 fy += w * (kw * delta * ny - etw * dvy)
                 if want_stats and delta > 0.0:

@@ -10,11 +10,13 @@ overrides ``[contact.walls]`` for that side.
 :func:`wall_materials` resolves the four sides (order ``left, right, bottom, top``) into
 the arrays the contact kernels take per wall: ``stiffness`` N/m, ``eta`` kg/s,
 ``c_zeta`` (eta = eta + c_zeta sqrt(k_w m)), ``restitution`` (of a grain on the wall,
-e_w), ``friction``. Today's kernels take one wall stiffness (``ContactLaw.kw``) and the
-grains' damping and friction for every wall; :func:`check_walls` therefore accepts a
-uniform ``stiffness`` and values equal to the grains', and refuses the rest with one line
-until the kernels take the arrays (the contact model's per-side wall rows,
-``ContactLaw.rows``, have room for them; filling them is the part still to do).
+e_w), ``friction``. :class:`fvdem.particles.contact.ContactLaw` turns them into the
+per-side rows of both contact kernels (the frictionless hooke kernel's k_w, eta_w,
+c_zeta_w; the general kernel's full wall rows, ``ContactLaw.rows``). Hertz walls are of
+the grains' material (E*, nu): they take their own restitution (Tsuji's alpha(e_w)) and
+friction, not a stiffness or a dashpot. A wall with friction on frictionless grains
+turns the grains (the general kernel), so it needs what friction needs: normal damping
+and velocity Verlet.
 """
 
 from __future__ import annotations
@@ -29,8 +31,8 @@ __all__ = ["KERNELS_TAKE_WALL_ARRAYS", "MATERIAL_KEYS", "SIDES", "check_walls",
 
 SIDES = ("left", "right", "bottom", "top")
 MATERIAL_KEYS = ("stiffness", "restitution", "damping", "friction")
-#: set True when the contact kernels take per-wall arrays (then every value is accepted)
-KERNELS_TAKE_WALL_ARRAYS = False
+#: the contact kernels take per-wall arrays (every value of a side is applied)
+KERNELS_TAKE_WALL_ARRAYS = True
 
 
 def _given(walls, side):
@@ -51,6 +53,7 @@ def wall_materials(contact) -> dict:
     """Per-side material arrays (:data:`SIDES` order) of a ``[contact]`` section."""
     walls = contact.walls
     k0 = contact.wall_stiffness if contact.wall_stiffness is not None else contact.stiffness
+    k0 = np.nan if k0 is None else k0  # hertz: the stiffness follows the overlap
     out = {k: np.zeros(4) for k in ("stiffness", "eta", "c_zeta", "friction")}
     out["restitution"] = np.full(4, np.nan)  # NaN: given by a damping (depends on the mass)
     for i, side in enumerate(SIDES):
@@ -66,8 +69,8 @@ def wall_materials(contact) -> dict:
     return out
 
 
-def check_walls(contact, boundaries, file, problems) -> None:
-    """One line per problem of ``[contact.walls]`` (and per value today's kernels lack)."""
+def check_walls(contact, boundaries, file, problems, integrator="verlet") -> None:
+    """One line per problem of ``[contact.walls]``."""
     walls = contact.walls
     tables = [("contact.walls", walls)] + [(f"contact.walls.{s}", getattr(walls, s))
                                            for s in SIDES]
@@ -84,30 +87,28 @@ def check_walls(contact, boundaries, file, problems) -> None:
         if kind != "wall" and any(getattr(t, k) is not None for k in MATERIAL_KEYS):
             problems.append(f"{file}: [contact.walls.{s}] applies to a spring wall, but "
                             f"'domain.boundaries.{s}' = {kind!r} (allowed there: \"wall\")")
-    if KERNELS_TAKE_WALL_ARRAYS or problems:
-        return
+    if contact.model == "hertz":
+        for where, t in tables:
+            for key in ("stiffness", "damping"):
+                if getattr(t, key) is not None:
+                    problems.append(f"{file}: '{where}.{key}' applies to 'contact.model' = "
+                                    "\"hooke\"; hertz walls are of the grains' material "
+                                    "('contact.youngs_modulus', 'contact.poisson_ratio') and "
+                                    f"take '{where}.restitution' and '{where}.friction'")
+    if problems or contact.friction > 0.0:
+        return  # with grain friction check_section checks the damping mode and integrator
     m = wall_materials(contact)
-    spring = [i for i, s in enumerate(SIDES) if getattr(boundaries, s) == "wall"]
-    pending = "(today the contact kernels take one wall stiffness and the grains' " \
-              "restitution or damping and friction for every wall; docs/running.md, walls)"
-    if len({m["stiffness"][i] for i in spring if np.isfinite(m["stiffness"][i])}) > 1:
-        each = ", ".join(f"{SIDES[i]} {m['stiffness'][i]:g}" for i in spring)
-        problems.append(f"{file}: [contact.walls.<side>] 'stiffness' differs between the "
-                        f"spring walls ({each} N/m): give one [contact.walls] stiffness "
-                        f"{pending}")
-    mu = [SIDES[i] for i in spring if m["friction"][i] != contact.friction]
-    if mu:
-        got = ", ".join(f"{s} {m['friction'][SIDES.index(s)]:g}" for s in mu)
-        problems.append(f"{file}: wall friction ({got}) differs from 'contact.friction' = "
-                        f"{contact.friction:g}; give the grains' value {pending}")
-    c0 = (2.0 * zeta_from_restitution(contact.restitution)
-          if contact.restitution is not None else 0.0)
-    damp = [SIDES[i] for i in spring
-            if not (m["eta"][i] == (contact.damping or 0.0) and m["c_zeta"][i] == c0)]
-    if damp:
-        problems.append(f"{file}: the wall damping ({', '.join(damp)}) differs from the "
-                        "grains' ('contact.damping' / 'contact.restitution'); give the "
-                        f"grains' value {pending}")
+    rough = [SIDES[i] for i, s in enumerate(SIDES)
+             if getattr(boundaries, s) == "wall" and m["friction"][i] > 0.0]
+    if rough and contact.model == "hooke" and contact.damping_mode == "relative":
+        problems.append(f"{file}: wall friction ({', '.join(rough)}) needs "
+                        "'contact.damping_mode' = \"normal\" (the \"relative\" dashpot of seed "
+                        "eq. 2.2 also damps the tangential motion; with friction the grains "
+                        "turn and the tangential dashpot is 'contact.tangential_damping')")
+    if rough and integrator != "verlet":
+        problems.append(f"{file}: wall friction ({', '.join(rough)}) needs 'time.integrator' "
+                        "= \"verlet\" (the seed's scheme is kept for the frictionless seed "
+                        "model)")
 
 
 def walls_line(case) -> str | None:
@@ -124,6 +125,10 @@ def walls_line(case) -> str | None:
     for s in spring:
         i = SIDES.index(s)
         k = m["stiffness"][i]
+        if c.model == "hertz":  # Tsuji's damping: e_w is the wall's restitution at any speed
+            e = m["restitution"][i] if np.isfinite(m["restitution"][i]) else 1.0
+            parts.append(f"{s} Hertz (grains' E*), e_w = {e:.4g}, mu_w = {m['friction'][i]:g}")
+            continue
         eta = m["eta"][i] + m["c_zeta"][i] * np.sqrt(k * mass)
         e = restitution_of(eta / (2.0 * np.sqrt(k * mass)))
         parts.append(f"{s} k_w = {k:g} N/m, e_w = {e:.4g}, mu_w = {m['friction'][i]:g}")
