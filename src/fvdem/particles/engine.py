@@ -128,10 +128,10 @@ class DEMEngine:
         self.sc = np.zeros(n, dtype=np.int64)
         self.vpred = np.zeros((n, 2))
         self.stats = np.zeros((n, 3))
-        self.flags = np.zeros(n, dtype=np.int64)
+        self.flags = np.zeros(n, dtype=np.int8)  # 1 byte a grain: written every step
         self.nstart = np.zeros(n + 1, dtype=np.int64)
         self.cnt = np.zeros(n, dtype=np.int64)
-        self.nbr = np.zeros(0, dtype=np.int64)
+        self.nbr = np.zeros(0, dtype=np.int32)  # grain indices (N < 2^31): half the bytes
         self.etp = np.zeros(0)
         self._ims_orig = None
         self.pos0 = np.zeros((n, 2))
@@ -210,7 +210,7 @@ class DEMEngine:
         np.cumsum(self.cnt, out=self.nstart[1:])
         total = int(self.nstart[-1])
         if self.nbr.size < total:
-            self.nbr = np.zeros(int(1.25 * total) + 16, dtype=np.int64)
+            self.nbr = np.zeros(int(1.25 * total) + 16, dtype=np.int32)
             self.etp = np.zeros(self.nbr.size)
         if self._ims_orig is None:
             self._ims_orig = np.where(p.fixed, 0.0, 1.0 / p.mass)

@@ -134,8 +134,9 @@ def pair_forces(sp, pa, pb, etp, hist, cp, geo, pf, pov, want_stats):
             vn = dvx * nx + dvy * ny
             w = edge_weight(delta, vn, dt_edge)
         if w == 0.0:
-            hist[p, 0] = 0.0
-            hist[p, 1] = 0.0
+            if hist[p, 0] != 0.0 or hist[p, 1] != 0.0:  # written only when it changes
+                hist[p, 0] = 0.0
+                hist[p, 1] = 0.0
             for c in range(4):
                 pf[p, c] = 0.0
             if want_stats:
@@ -227,8 +228,9 @@ def grain_sums(sp, order, gstart, gent, pf, pov, mass, fixed, inertia, wp, kinds
                 vr = -(vxi * nx + vyi * ny)  # overlap rate
                 w = 0.0 if delta < -reach else edge_weight(delta, vr, dt_edge)
                 if w == 0.0:
-                    whist[i, side, 0] = 0.0
-                    whist[i, side, 1] = 0.0
+                    if whist[i, side, 0] != 0.0 or whist[i, side, 1] != 0.0:
+                        whist[i, side, 0] = 0.0  # a write only when it changes: most grains
+                        whist[i, side, 1] = 0.0  # are far from every wall
                     continue
                 c = wp[side]
                 kk = c[CK] if c[MODEL] == HOOKE else (4.0 / 3.0) * c[CE] * np.sqrt(ri)
