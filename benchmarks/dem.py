@@ -444,11 +444,11 @@ def main(argv=None):  # noqa: C901
            "steps": a.steps, "load_average_end": round(os.getloadavg()[0], 2),
            "repeat": a.repeat, "lammps": exe, "rows": rows, "warm_start": warm_in,
            "warm_process": warm_proc, **extras}
-    if rows:
-        report(rows, a, exe, warm_in, warm_proc)
-    print(markdown(res))
     if a.json:
         a.json.write_text(json.dumps(res, indent=1, default=str) + "\n")
+    if rows:
+        report(rows, a, exe, warm_in, warm_proc)
+    print(markdown(json.loads(json.dumps(res, default=str))))  # as --table renders it
 
 
 def _n(x):
