@@ -196,7 +196,6 @@ class ContactLaw:
     @classmethod
     def from_section(cls, c) -> ContactLaw:
         """The law of a case's ``[contact]`` section (:class:`fvdem.case.sections.Contact`)."""
-        from fvdem.particles.walls import wall_materials
         walls = getattr(c, "walls", None)  # [contact.walls]: per-side materials
         kw = c.wall_stiffness if getattr(walls, "stiffness", None) is None else walls.stiffness
         return cls(c.stiffness, c.damping, c.restitution, c.damping_mode, kw,
@@ -253,6 +252,45 @@ class ContactLaw:
         return dict(t_c=tc, zeta=zeta_from_restitution(self.e), restitution=self.e, m_eff=m,
                     k=2.0 * self.estar * math.sqrt(r * dm), tangential=False, hertz=True,
                     t_c_elastic=H.elastic_time(m, self.estar, r, v), impact_velocity=v)
+
+
+#: the wall sides in the order of the kernels' wall rows, and a wall table's material keys
+SIDES = ("left", "right", "bottom", "top")
+MATERIAL_KEYS = ("stiffness", "restitution", "damping", "friction")
+
+
+def _given(walls, side):
+    """The keys given for ``side``: the side's table over [contact.walls]."""
+    out = {k: getattr(walls, k) for k in MATERIAL_KEYS if getattr(walls, k) is not None}
+    table = getattr(walls, side)
+    for k in MATERIAL_KEYS:
+        v = getattr(table, k)
+        if v is not None:
+            if k in ("restitution", "damping"):  # the side's dashpot replaces the common one
+                out.pop("restitution", None)
+                out.pop("damping", None)
+            out[k] = v
+    return out
+
+
+def wall_materials(contact) -> dict:
+    """Per-side material arrays (:data:`SIDES` order) of a ``[contact]`` section."""
+    walls = contact.walls
+    k0 = contact.wall_stiffness if contact.wall_stiffness is not None else contact.stiffness
+    k0 = np.nan if k0 is None else k0  # hertz: the stiffness follows the overlap
+    out = {k: np.zeros(4) for k in ("stiffness", "eta", "c_zeta", "friction")}
+    out["restitution"] = np.full(4, np.nan)  # NaN: given by a damping (depends on the mass)
+    for i, side in enumerate(SIDES):
+        g = _given(walls, side)
+        out["stiffness"][i] = g.get("stiffness", k0)
+        out["friction"][i] = g.get("friction", contact.friction)
+        e = g.get("restitution", None if "damping" in g else contact.restitution)
+        if e is not None:
+            out["c_zeta"][i] = 2.0 * zeta_from_restitution(e)
+            out["restitution"][i] = e
+        else:
+            out["eta"][i] = g.get("damping", contact.damping or 0.0)
+    return out
 
 
 #: k_t / k of the default tangential spring: the tangential oscillation of a stuck contact

@@ -7,7 +7,9 @@ with friction, a Coulomb coefficient mu_w. Each defaults to the grains' value of
 ``[contact]`` (the stiffness to ``contact.wall_stiffness`` when given); a side's table
 overrides ``[contact.walls]`` for that side.
 
-:func:`wall_materials` resolves the four sides (order ``left, right, bottom, top``) into
+:func:`wall_materials` (defined in :mod:`fvdem.particles.contact`, which builds the law from
+it; imported here, so that this module depends on that one and not the other way round)
+resolves the four sides (order ``left, right, bottom, top``) into
 the arrays the contact kernels take per wall: ``stiffness`` N/m, ``eta`` kg/s,
 ``c_zeta`` (eta = eta + c_zeta sqrt(k_w m)), ``restitution`` (of a grain on the wall,
 e_w), ``friction``. :class:`fvdem.particles.contact.ContactLaw` turns them into the
@@ -23,50 +25,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from fvdem.particles.contact import MATERIAL_KEYS, SIDES, wall_materials
 from fvdem.particles.contact import restitution as restitution_of
-from fvdem.particles.contact import zeta_from_restitution
 
 __all__ = ["KERNELS_TAKE_WALL_ARRAYS", "MATERIAL_KEYS", "SIDES", "check_walls",
            "wall_materials", "walls_line"]
 
-SIDES = ("left", "right", "bottom", "top")
-MATERIAL_KEYS = ("stiffness", "restitution", "damping", "friction")
 #: the contact kernels take per-wall arrays (every value of a side is applied)
 KERNELS_TAKE_WALL_ARRAYS = True
-
-
-def _given(walls, side):
-    """The keys given for ``side``: the side's table over [contact.walls]."""
-    out = {k: getattr(walls, k) for k in MATERIAL_KEYS if getattr(walls, k) is not None}
-    table = getattr(walls, side)
-    for k in MATERIAL_KEYS:
-        v = getattr(table, k)
-        if v is not None:
-            if k in ("restitution", "damping"):  # the side's dashpot replaces the common one
-                out.pop("restitution", None)
-                out.pop("damping", None)
-            out[k] = v
-    return out
-
-
-def wall_materials(contact) -> dict:
-    """Per-side material arrays (:data:`SIDES` order) of a ``[contact]`` section."""
-    walls = contact.walls
-    k0 = contact.wall_stiffness if contact.wall_stiffness is not None else contact.stiffness
-    k0 = np.nan if k0 is None else k0  # hertz: the stiffness follows the overlap
-    out = {k: np.zeros(4) for k in ("stiffness", "eta", "c_zeta", "friction")}
-    out["restitution"] = np.full(4, np.nan)  # NaN: given by a damping (depends on the mass)
-    for i, side in enumerate(SIDES):
-        g = _given(walls, side)
-        out["stiffness"][i] = g.get("stiffness", k0)
-        out["friction"][i] = g.get("friction", contact.friction)
-        e = g.get("restitution", None if "damping" in g else contact.restitution)
-        if e is not None:
-            out["c_zeta"][i] = 2.0 * zeta_from_restitution(e)
-            out["restitution"][i] = e
-        else:
-            out["eta"][i] = g.get("damping", contact.damping or 0.0)
-    return out
 
 
 def check_walls(contact, boundaries, file, problems, integrator="verlet") -> None:
