@@ -62,7 +62,9 @@ def check_walls(contact, boundaries, file, problems, integrator="verlet") -> Non
                                     "('contact.youngs_modulus', 'contact.poisson_ratio') and "
                                     f"take '{where}.restitution' and '{where}.friction'")
     if problems or contact.friction > 0.0:
-        return  # with grain friction check_section checks the damping mode and integrator
+        # values may be out of range (wall_materials needs valid ones); with grain friction
+        # check_section checks the damping mode and integrator
+        return
     m = wall_materials(contact)
     rough = [SIDES[i] for i, s in enumerate(SIDES)
              if getattr(boundaries, s) == "wall" and m["friction"][i] > 0.0]
