@@ -43,7 +43,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from coupling_mesh import run_dict  # noqa: E402
 
 from fvdem.coupling.mapping import void_fraction_3d  # noqa: E402
-from fvdem.models.darcy.fields import porosity_term  # noqa: E402
+from fvdem.coupling.carman_kozeny import porosity_term  # noqa: E402
 from fvdem.analysis.flux import section_flux  # noqa: E402
 
 MU, D = 1.8e-5, 1e-3
