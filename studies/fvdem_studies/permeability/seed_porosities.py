@@ -126,6 +126,8 @@ def figure(rows, path):
     axes[0, 0].semilogy(e, carman_kozeny(e, 0.004), "k-", lw=0.8, label="Carman-Kozeny (2-D)")
     seedc, slabc = closure_lines(e)
     axes[0, 1].plot(e, seedc, "k--", lw=0.8, label="closure on the 2-D porosity / CK")
+    axes[0, 1].plot(e, seedc / e, "r--", lw=0.8,
+                    label="the same, drag only (/ porosity): a uniform bed, the seed's way")
     axes[0, 1].plot(e, slabc, "k:", lw=0.8, label="closure on the slab's 3-D eps / CK")
     axes[0, 1].plot(*zip(*SEED_POINTS), "r*", ms=10, label="seed (Fig. 5.14, text)")
     axes[0, 1].axhline(1.0, color="k", lw=0.5)
