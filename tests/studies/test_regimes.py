@@ -24,12 +24,10 @@ MU, RHO = 1.8e-5, 1.205
 
 
 def test_darcy_lone_grain_closed_form_equals_a_darcy_run():
-    rows = data.darcy_rows(spacings=(), rho_mins=())
-    assert rows == []                                   # the benchmark is importable
-    import sys
-    sys.path.insert(0, str(data.ROOT / "benchmarks"))
-    from darcy_dilute import measure
-    f, _, n = measure(0.25)
+    from fvdem.coupling import drag
+    before = dict(drag.CLOSURES)
+    f, _, n = data.darcy_benchmark().measure(0.25)
+    assert drag.CLOSURES == before          # the benchmark's own closure is not left behind
     assert n == 1
     assert f == pytest.approx(data.darcy_lone_grain(0.25), rel=2e-3)
     assert data.darcy_lone_grain(0.25) == pytest.approx(2.880, abs=5e-4)

@@ -194,7 +194,7 @@ def figure(table, path):
     for phi, ratio in SEED_RATIOS.items():
         axes[0, 1].axhline(ratio, color="grey", lw=0.8, ls=":")
         axes[0, 1].text(2.6, ratio, f"seed {ratio:g} at {phi:g}", fontsize=7, va="bottom")
-    axes[0, 0].set_ylabel("kappa (eq. 5.3, total force) / CK(3-D eps of the closure)")
+    axes[0, 0].set_ylabel("kappa (eq. 5.3, total force) / CK(the closure's eps)")
     axes[0, 1].set_ylabel("seed's kappa (drag only, centres) / CK(2-D porosity)")
     axes[0, 0].set_title("fvdem's measure", fontsize=9)
     axes[0, 1].set_title("the seed's measure (seed 5.3)", fontsize=9)
@@ -222,10 +222,13 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="seed 1, cells 2.5 d and 1.25 d")
     ap.add_argument("--table", action="store_true",
                     help="print the table of the committed permeability_mesh.csv, run nothing")
+    ap.add_argument("--figure", action="store_true",
+                    help="redraw the figure from the committed permeability_mesh.csv")
     a = ap.parse_args(argv)
-    if a.table:
+    if a.table or a.figure:
         from fvdem_studies.runs import read_table
-        print(markdown(read_table(a.out / "permeability_mesh.csv")))
+        table = read_table(a.out / "permeability_mesh.csv")
+        print(figure(table, a.out / "permeability_mesh.png") if a.figure else markdown(table))
         return
     t0 = time.time()
     rows = study(cells=CELLS[:2] if a.quick else CELLS, seeds=SEEDS[:1] if a.quick else SEEDS)

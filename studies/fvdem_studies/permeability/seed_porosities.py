@@ -137,7 +137,7 @@ def figure(rows, path):
     axes[0, 1].set_title("seed Fig. 5.14, at its porosities", fontsize=9)
     for ax in axes[0]:
         ax.set_xlabel("2-D porosity of the sample")
-        ax.legend(fontsize=6)
+        ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     return plots.save(fig, path)
 
 
@@ -165,10 +165,13 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="porosities 0.73, 0.86, seed 1")
     ap.add_argument("--table", action="store_true",
                     help="print the table of the committed CSV, run nothing")
+    ap.add_argument("--figure", action="store_true", help="redraw the figure from the CSV")
     a = ap.parse_args(argv)
-    if a.table:
+    if a.table or a.figure:
         from fvdem_studies.runs import read_table
-        print(markdown(read_table(a.out / "fig5_14_seed_porosities.csv")))
+        rows = read_table(a.out / "fig5_14_seed_porosities.csv")
+        print(figure(rows, a.out / "fig5_14_seed_porosities.png") if a.figure
+              else markdown(rows))
         return
     t0 = time.time()
     rows = study(porosities=(0.73, 0.86) if a.quick else POROSITIES,

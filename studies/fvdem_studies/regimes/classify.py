@@ -31,9 +31,9 @@ ROWS = (("SIMPLE, inviscid", "cell", "seed coupling: cell-area void fraction, ow
         ("SIMPLE, viscous", "viscous-smoothed-cell-slip", "kernel, slip seen, viscous gas"))
 #: uniform beds of the test suite, asserted on every CI run (test, what, where it holds)
 SUITE = (
-    ("SIMPLE (any coupling)", "tests/physics/test_simple.py::test_fixed_bed_pressure_drop_is_ergun",
+    ("SIMPLE, cell", "tests/physics/test_simple.py::test_fixed_bed_pressure_drop_is_ergun",
      "uniform lattice, 1 - eps = 0.29, cells 1.33 d, Re 10-400: Ergun's gradient within 1 %"),
-    ("SIMPLE (any coupling)",
+    ("SIMPLE, cell",
      "tests/physics/test_simple.py::test_finite_bed_force_is_ergun_times_bed_volume",
      "uniform lattice between clear gas, 1 - eps = 0.52, cells = d, Re 13-535: 1e-6"),
     ("SIMPLE, cell", "tests/physics/test_simple_coupling.py::"

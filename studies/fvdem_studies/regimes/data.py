@@ -88,19 +88,40 @@ def darcy_lone_grain(rho_min=0.25, mapping="slab"):
     return d * math.pi * d**2 / 4.0 / (kappa * rho_min) / (3.0 * math.pi * d)
 
 
+def darcy_benchmark():
+    """``benchmarks/darcy_dilute.py`` as a module, or None when this checkout has none.
+
+    Importing it imports ``benchmarks/coupling_mesh.py``, which registers a constant drag
+    closure for its own use; the registry is put back as it was, so that nothing else in
+    this process (the case reference, its allowed closures) sees it.
+    """
+    path = ROOT / "benchmarks" / "darcy_dilute.py"
+    if not path.exists():
+        return None
+    import sys
+
+    from fvdem.coupling import drag
+    saved = dict(drag.CLOSURES)
+    if str(path.parent) not in sys.path:
+        sys.path.insert(0, str(path.parent))
+    spec = importlib.util.spec_from_file_location("darcy_dilute", path)
+    mod = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(mod)
+    finally:
+        drag.CLOSURES.clear()
+        drag.CLOSURES.update(saved)
+    return mod
+
+
 def darcy_rows(spacings=(1.05, 1.5, 2.0, 4.0, 8.0), rho_mins=(0.25, 0.05)):
     """``[{rho_min, spacing, solid_fraction, force_over_stokes, balance}]`` of sparse rows of
     fixed grains in the Darcy gas, by ``benchmarks/darcy_dilute.py``'s ``measure``
     (balance: summed force over the row's pressure drop x area, 1 when the seed's eq. 4.1
     holds). None when the benchmark is not in this checkout."""
-    path = ROOT / "benchmarks" / "darcy_dilute.py"
-    if not path.exists():
+    mod = darcy_benchmark()
+    if mod is None:
         return None
-    import sys
-    sys.path.insert(0, str(path.parent))
-    spec = importlib.util.spec_from_file_location("darcy_dilute", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
     out = []
     for rho_min in rho_mins:
         for s in spacings:
