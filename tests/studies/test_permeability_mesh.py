@@ -45,11 +45,13 @@ def test_drag_only_force_is_eps_of_the_total_in_a_uniform_array(case_dir):
     assert permeability_simple(sim) > 0
 
 
+@pytest.mark.parametrize("variant", ["smoothed", "viscous-smoothed"])
 @pytest.mark.parametrize("fraction", [0.27, 0.14], ids=["porosity-0.73", "porosity-0.86"])
-def test_smoothed_kappa_does_not_depend_on_the_cells(fraction):
-    """Cells of 2.5 d and 1.25 d, one sample: kappa within 5 % (measured 0.3 %); the seed's
-    coupling at porosity 0.86 on the same sample differs by a factor 2.5 (measured)."""
-    rows = [mesh.run_one(c, fraction, 1, "smoothed", steps=20) for c in (2.5, 1.25)]
+def test_smoothed_kappa_does_not_depend_on_the_cells(fraction, variant):
+    """Cells of 2.5 d and 1.25 d, one sample, inviscid and viscous gas: kappa within 5 %
+    (measured 0.3 % and less); the seed's coupling at porosity 0.86 on the same sample
+    differs by a factor 2.5 (measured)."""
+    rows = [mesh.run_one(c, fraction, 1, variant, steps=20) for c in (2.5, 1.25)]
     k = [r["kappa"] for r in rows]
     assert max(k) / min(k) - 1 < 0.05
     for r in rows:
@@ -64,14 +66,15 @@ def test_seed_coupling_kappa_grows_as_the_cells_shrink_at_porosity_0_86():
 
 
 def test_committed_table_says_what_the_page_says(capsys):
-    """docs/studies/permeability.md: smoothed mesh-independent within 5 % on 2.5-0.625 d
-    at both porosities; the seed's coupling not (a factor > 10 at porosity 0.86 between
-    2.5 d and 0.625 d); the seed's measure on every mesh misses the seed's 1.25 at 0.73
-    by more than 40 %. ``--table`` renders the file."""
+    """docs/studies/permeability.md: smoothed (inviscid and viscous gas) mesh-independent
+    within 5 % on 2.5-0.625 d at both porosities; the seed's coupling not (a factor > 10
+    at porosity 0.86 between 2.5 d and 0.625 d); the seed's measure on every mesh misses
+    the seed's 1.25 at 0.73 by more than 40 %. ``--table`` renders the file."""
     rows = read_table(TABLE)
     for f in mesh.FRACTIONS:
-        sm = [r["kappa"] for r in rows if r["variant"] == "smoothed" and r["fraction"] == f]
-        assert len(sm) == len(mesh.CELLS) and max(sm) / min(sm) - 1 < 0.05
+        for v in ("smoothed", "viscous-smoothed"):
+            sm = [r["kappa"] for r in rows if r["variant"] == v and r["fraction"] == f]
+            assert len(sm) == len(mesh.CELLS) and max(sm) / min(sm) - 1 < 0.05
     cell = {r["cell_d"]: r["kappa"] for r in rows
             if r["variant"] == "cell" and r["fraction"] == 0.14}
     assert cell[0.625] / cell[2.5] > 10

@@ -11,7 +11,9 @@ fractions 0.27 and 0.14; seed 5.3: kappa / Carman-Kozeny ~ 1.25 and ~ 2), on cel
   with fvdem's slab mapping (the closure sees the spheres' volume fraction);
 * ``smoothed``: the Gaussian kernel of fixed width (6 d, docs/coupling.md), slip ``cell``;
 * ``seed``: the seed's coupling with the seed's own closure input, the 2-D area void
-  fraction (``void_mapping = "none"``).
+  fraction (``void_mapping = "none"``);
+* ``viscous-cell``, ``viscous-smoothed``: the first two with the viscous gas
+  (``fluid.simple.viscous = true``, docs/simple.md; free-slip side walls).
 
 Per run (:func:`measure`): kappa by eq. 5.3 as fvdem computes it (total gas force, drag +
 pressure gradient; the discs' extent as dy) and as the seed did: the seed's particles
@@ -55,6 +57,12 @@ VARIANTS = {
     "cell": {},
     "smoothed": {"fluid.simple.coupling.void_fraction": "smoothed"},
     "seed": {"fluid.void_mapping": "none"},
+    # the viscous gas: 0.2 s pseudo-time steps, so that rho h^2 / (mu dt) >= 1 on every
+    # mesh and its momentum takes the iterative solve (with 2 s steps the direct one
+    # reports a singular matrix on 0.625 d cells); it settles in a few dozen steps
+    "viscous-cell": {"fluid.simple.viscous": True, "time.dt": 0.2},
+    "viscous-smoothed": {"fluid.simple.viscous": True, "time.dt": 0.2,
+                         "fluid.simple.coupling.void_fraction": "smoothed"},
 }
 STEPS = 40                                  # backward-Euler gas steps of the case's 2 s
 STEADY = 1e-6          # then 10 steps more at a time until the summed force changes less
@@ -133,7 +141,8 @@ def run_one(cell, fraction, seed, variant, case_dir=CASE, steps=STEPS):
     sim = fvdem.Simulation(case, write=False)
     n = steady(sim, steps)
     row = {"variant": variant, "cell_d": cell, "cells": "x".join(map(str, case.fluid.cells)),
-           "fraction": fraction, "seed": seed, "gas_steps": n + 1, **measure(sim)}
+           "fraction": fraction, "seed": seed, "dt": case.time.dt, "gas_steps": n + 1,
+           **measure(sim)}
     row["wall_s"] = time.perf_counter() - t0
     return row
 
@@ -178,7 +187,8 @@ def figure(table, path):
     """kappa / CK against the cell size: fvdem's ratio (left), the seed's way (right)."""
     from fvdem_studies import plots
     fig, axes = plots.figure(2, 4.2, 0.8)
-    style = {"cell": ("tab:red", "o"), "smoothed": ("tab:blue", "s"), "seed": ("k", "^")}
+    style = {"cell": ("tab:red", "o"), "smoothed": ("tab:blue", "s"), "seed": ("k", "^"),
+             "viscous-cell": ("tab:orange", "D"), "viscous-smoothed": ("tab:cyan", "v")}
     for f, ls in zip(sorted({r["fraction"] for r in table}, reverse=True), ("-", "--")):
         for v, (col, m) in style.items():
             sel = sorted((r for r in table if r["variant"] == v and r["fraction"] == f),
@@ -222,6 +232,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="seed 1, cells 2.5 d and 1.25 d")
     ap.add_argument("--table", action="store_true",
                     help="print the table of the committed permeability_mesh.csv, run nothing")
+    ap.add_argument("--variants", nargs="+", choices=list(VARIANTS),
+                    help="run only these, keeping the other variants' rows of the runs file")
     ap.add_argument("--figure", action="store_true",
                     help="redraw the figure from the committed permeability_mesh.csv")
     a = ap.parse_args(argv)
@@ -231,9 +243,16 @@ def main(argv=None):
         print(figure(table, a.out / "permeability_mesh.png") if a.figure else markdown(table))
         return
     t0 = time.time()
-    rows = study(cells=CELLS[:2] if a.quick else CELLS, seeds=SEEDS[:1] if a.quick else SEEDS)
+    variants = tuple(a.variants or VARIANTS)
+    rows = study(cells=CELLS[:2] if a.quick else CELLS, seeds=SEEDS[:1] if a.quick else SEEDS,
+                 variants=variants)
+    if a.variants:          # the other variants' rows of the committed runs file stay
+        from fvdem_studies.runs import read_table
+        old = read_table(a.out / "permeability_mesh_runs.csv")
+        rows = [r for r in old if r["variant"] not in variants] + rows
+        rows.sort(key=lambda r: list(VARIANTS).index(r["variant"]))
     table = summary(rows)
-    write_table(a.out / "permeability_mesh_runs.csv", rows)
+    write_table(a.out / "permeability_mesh_runs.csv", rows, columns=list(rows[-1]))
     write_table(a.out / "permeability_mesh.csv", table)
     print(figure(table, a.out / "permeability_mesh.png"))
     print(markdown(table))

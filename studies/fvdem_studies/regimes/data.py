@@ -32,7 +32,8 @@ INVISCID = ("cell", "smoothed", "smoothed-cell-slip")
 VISCOUS = ("viscous-cell", "viscous-smoothed", "viscous-smoothed-cell-slip")
 MU, RHO_G = 1.8e-5, 1.205          # air, Pa s and kg/m^3
 #: fvdem_studies.permeability.mesh's variants under the lone-grain couplings' names
-MESH_NAMES = {"cell": "cell", "smoothed": "smoothed-cell-slip", "seed": "seed"}
+MESH_NAMES = {"cell": "cell", "smoothed": "smoothed-cell-slip", "seed": "seed",
+              "viscous-cell": "viscous-cell", "viscous-smoothed": "viscous-smoothed-cell-slip"}
 
 
 def lone_grain(name, results=RESULTS):

@@ -55,7 +55,7 @@ def _lone_panel(ax, lone, title):
 def _bed_panel(ax, beds):
     style = {"cell": ("tab:red", "o"), "smoothed-cell-slip": ("tab:blue", "s"),
              "seed": ("k", "^")}
-    for name in sorted({b["coupling"] for b in beds}):
+    for name in sorted({b["coupling"] for b in beds if not b["coupling"].startswith("viscous")}):
         col, m = style.get(name, ("tab:green", "D"))
         for phi, ls in ((0.73, "--"), (0.86, "-")):
             sel = sorted((b for b in beds if b["coupling"] == name
@@ -102,10 +102,16 @@ def figure(lone, beds, darcy_rows, path):
     viscous = [b for b in beds if b["coupling"].startswith("viscous")]
     ax = axes[1, 1]
     if viscous:
-        for name in sorted({b["coupling"] for b in viscous}):
-            sel = sorted((b for b in viscous if b["coupling"] == name), key=lambda b: b["cell_d"])
-            ax.loglog([b["cell_d"] for b in sel], [b["ratio_closure"] for b in sel], "o-",
-                      label=f"{name}, porosity 0.86")
+        for name, col in zip(sorted({b["coupling"] for b in viscous}),
+                             ("tab:orange", "tab:cyan", "tab:green")):
+            for phi in sorted({round(b["porosity_2d"], 2) for b in viscous}):
+                sel = sorted((b for b in viscous if b["coupling"] == name
+                              and round(b["porosity_2d"], 2) == phi), key=lambda b: b["cell_d"])
+                if sel:
+                    ax.plot([b["cell_d"] for b in sel], [b["ratio_closure"] for b in sel],
+                            "--" if phi < 0.8 else "-", color=col, marker="o",
+                            label=f"{name}, porosity {phi:.2f}")
+        ax.set_xscale("log")
         ax.legend(fontsize=6)
         ax.axhspan(1 - BED_TOL, 1 + BED_TOL, color="0.85")
     else:
@@ -113,6 +119,6 @@ def figure(lone, beds, darcy_rows, path):
                 va="center", transform=ax.transAxes, fontsize=9, color="grey")
     ax.set_xlabel("gas cell size / d")
     ax.set_ylabel("kappa / the closure's bed kappa")
-    ax.set_title("SIMPLE viscous, random bed", fontsize=8)
+    ax.set_title("SIMPLE viscous, random beds (seed 5.3)", fontsize=8)
     _darcy_panel(axes[1, 2], darcy_rows)
     return plots.save(fig, path)
