@@ -122,3 +122,46 @@ def test_at_the_matched_scale_the_smoothed_coupling_gives_a_lone_grain_its_drag(
     assert f["cell"] < 0.6 * closure
     assert darcy == pytest.approx(seed_darcy, rel=1e-6)
     assert darcy > 2 * closure
+
+
+def test_the_pressure_driven_simple_run_holds_darcys_pressure_difference_in_pa():
+    """The same drive (docs/studies/dispersion.md, "Scales: the same drive"): the SIMPLE run
+    ``simple-matched-dp`` gets the case's Darcy pressures (0.008 P0 at the bottom, 0 at the
+    top) in place of the inflow; at 100 um P0 = rho_p l0 g / Pe (seed eq. 2.18) =
+    2700 * 50e-6 * 9.81 / 2e-4 = 6621.75 Pa, so dP = 52.974 Pa, the same in Pa as the
+    Darcy run at that scale holds."""
+    dr = S.darcy_drive(CASE, S.MATCHED_D)
+    p0 = 2700.0 * 0.5 * S.MATCHED_D * 9.81 / 2e-4
+    assert dr["P0_Pa"] == pytest.approx(p0, rel=1e-12)
+    assert dr["dp_P0"] == pytest.approx(0.008, rel=1e-12)
+    assert dr["dp_Pa"] == pytest.approx(52.974, rel=1e-12)
+    # the case's own scale: the case's header, 0.008 P0 = 22.2 Pa (P0 = 2772.4 Pa)
+    assert S.darcy_drive(CASE)["dp_Pa"] == pytest.approx(0.008 * 2772.4, rel=1e-4)
+    runs = S.sweep_runs(CASE, (2010,), ("darcy-matched", "simple-matched-dp"))
+    ov = runs["scales-simple-matched-dp-2010"]
+    assert ov["fluid.model"] == "simple"
+    assert ov["fluid.simple.coupling.void_fraction"] == "smoothed"
+    assert "drive" not in ov
+    sides = {}
+    for run in runs:
+        b = fvdem.load_case(CASE, runs[run]).fluid.boundaries
+        sides[run] = [(p.kind, p.value) for s in ("bottom", "top") for p in b[s].patches]
+    simple, darcy = sides["scales-simple-matched-dp-2010"], sides["scales-darcy-matched-2010"]
+    assert [k for k, _ in simple] == ["pressure", "pressure"]
+    assert [v for _, v in simple] == pytest.approx([v for _, v in darcy], rel=1e-12)
+    assert simple[0][1] - simple[1][1] == pytest.approx(dr["dp_Pa"], rel=1e-12)
+    assert S.imposed_dp(CASE, "simple-matched-dp") == pytest.approx(dr["dp_Pa"], rel=1e-12)
+    assert np.isnan(S.imposed_dp(CASE, "simple-matched"))      # an inflow
+
+
+def test_a_variant_replaces_its_own_rows_of_the_committed_table_and_keeps_the_others():
+    old = [{"run": r, "total": str(t), "x": "old"} for r in ("darcy-matched", "simple-matched")
+           for t in (1600, 2010)]
+    new = [{"run": "simple-matched-dp", "total": 2010, "x": "new"},
+           {"run": "simple-matched-dp", "total": 1600, "x": "new"},
+           {"run": "simple-matched", "total": 2010, "x": "new"}]
+    out = S.merged(old, new, tuple(S.RUNS))
+    assert [(r["run"], int(r["total"]), r["x"]) for r in out] == [
+        ("darcy-matched", 1600, "old"), ("darcy-matched", 2010, "old"),
+        ("simple-matched", 1600, "old"), ("simple-matched", 2010, "new"),
+        ("simple-matched-dp", 1600, "new"), ("simple-matched-dp", 2010, "new")]

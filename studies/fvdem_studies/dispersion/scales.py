@@ -35,7 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fvdem_studies.dispersion.figures import STYLE
+from fvdem_studies.dispersion.same_drive import darcy_drive, fixed_medium_flow, pressure_sides  # noqa: F401
+from fvdem_studies.dispersion.scales_table import (PAIRS, _drive, figure, merged,  # noqa: F401
+                                                   shape_gap, table)
 
 #: grain diameter of the matched scale, m (grain Reynolds number ~2 at the inflow)
 MATCHED_D = 1.0e-4
@@ -55,7 +57,10 @@ RUNS = {"darcy-seed": ("darcy", None, {}),
         "simple-matched-cell": ("simple", MATCHED_D, {}),
         "simple-matched": ("simple", MATCHED_D, SMOOTHED),
         "simple-matched-bed": ("simple", MATCHED_D, {**SMOOTHED,
-                                                     "fluid.simple.coupling.slip": "cell"})}
+                                                     "fluid.simple.coupling.slip": "cell"}),
+        "simple-matched-dp": ("simple", MATCHED_D, {**SMOOTHED, "drive": "pressure"}),
+        "simple-matched-bed-dp": ("simple", MATCHED_D, {**SMOOTHED, "drive": "pressure",
+                                                        "fluid.simple.coupling.slip": "cell"})}
 RAMP_TAU, END_TAU, OUTPUT_TAU, CHECKPOINT_TAU = 2.0, 600.0, 2.0, 10.0
 
 
@@ -138,6 +143,9 @@ def sweep_runs(case_dir, totals=(2010,), names=tuple(RUNS), overrides=None) -> d
             ov = {**scale_overrides(case_dir, d, u_case / u),
                   "fluid.boundaries.bottom": {"velocity": [0.0, u]},
                   "contact.stiffness": seed_stiffness(case_dir, d)}
+        extra = dict(extra)
+        if extra.pop("drive", None) == "pressure":
+            extra.update(pressure_sides(case_dir))
         for total in totals:
             out[f"scales-{name}-{total}"] = {**base[f"{model}-{total}"], **ov, **extra}
     return out
@@ -171,15 +179,23 @@ def study(case_dir, totals=(2010,), names=tuple(RUNS), out=None, overrides=None,
           progress=True):
     """Run :func:`sweep_runs` as one sweep, measure every run
     (:func:`fvdem_studies.dispersion.measure`) and write the table, the profiles and one
-    figure per total under ``out`` (default docs/studies/figures)."""
+    figure per total under ``out`` (default docs/studies/figures). The rows of runs not
+    run here are kept (:func:`merged`); a run that fails is a row with its ``status`` (the
+    error), measured up to its last output."""
+    import re
+
+    from fvdem.tools.sweep import run_sweep
     from fvdem_studies.dispersion import measure
-    from fvdem_studies.runs import swept, write_table
+    from fvdem_studies.runs import write_table
     case_dir = Path(case_dir)
     out = Path(out) if out is not None else Path(__file__).resolve().parents[3] / "docs" / \
         "studies" / "figures"
     runs = sweep_runs(case_dir, totals, names, overrides)
-    table = swept(case_dir, runs, overrides, workers=workers, progress=progress)
+    table = run_sweep(case_dir, runs=runs, overrides=overrides, workers=workers,
+                      progress=progress)
     wall = dict(zip(table["run"], table["wall_s"]))
+    status = {r: ("done" if st == "done" else f"failed: {e}")
+              for r, st, e in zip(table["run"], table["status"], table["error"])}
     res, rows, prof = {}, [], []
     for run, ov in runs.items():
         name, total = run[len("scales-"):].rsplit("-", 1)
@@ -194,85 +210,49 @@ def study(case_dir, totals=(2010,), names=tuple(RUNS), out=None, overrides=None,
                      "slip": ov.get("fluid.simple.coupling.slip", "cell")
                      if RUNS[name][0] == "simple" else "",
                      **m["summary"], **(dr := drive(case_dir / "sweep" / run)),
-                     "flux_U0": dr["flux_m_s"] / d["U0"], "wall_s": wall[run]})
+                     "flux_U0": dr["flux_m_s"] / d["U0"], "wall_s": wall[run],
+                     "dp_imposed_Pa": imposed_dp(case_dir, name), "status": status[run]})
+        if status[run] != "done":     # the time it failed at, from the error
+            t = re.search(r"t = ([-+.0-9eE]+) s", status[run])
+            rows[-1]["t_end"] = float(t.group(1)) if t else float("nan")
+            rows[-1]["t_end_tau"] = rows[-1]["t_end"] / d["tau"]
         prof += [{"run": name, "total": int(total), **r} for r in m["profile"]]
-    paths = [write_table(out / "dispersion_scales.csv", rows),
-             write_table(out / "dispersion_scales_profiles.csv", prof)]
-    paths += [figure(res, total, out / f"dispersion_scales_{total}.png") for total in totals]
+    all_rows, all_prof = _committed(out)
+    all_rows = merged(all_rows, rows, tuple(RUNS))
+    for r in all_rows:      # rows written before the column: the imposed dp from the runs
+        if r.get("dp_imposed_Pa") in (None, ""):
+            r["dp_imposed_Pa"] = imposed_dp(case_dir, r["run"])
+        r.setdefault("status", "done")
+    all_prof = merged(all_prof, prof, tuple(RUNS))
+    paths = [write_table(out / "dispersion_scales.csv", all_rows, list(rows[0])),
+             write_table(out / "dispersion_scales_profiles.csv", all_prof, list(prof[0]))]
+    paths += [figure(all_rows, all_prof, total, out / f"dispersion_scales_{total}.png")
+              for total in sorted({int(float(r["total"])) for r in all_rows})]
     return {"runs": res, "table": rows, "paths": paths}
 
 
-def figure(res, total, path):
-    """Seed Figs 6.5-6.10 at the three pairings: the seed's scales, the matched scale before
-    (SIMPLE with the cell coupling) and after (smoothed, undisturbed); Darcy and SIMPLE on
-    one plot, cumulative counts against y."""
-    from fvdem_studies import plots
-    fig, axes = plots.figure(len(PAIRS), 3.8, 0.85)
-    for ax, (title, *names) in zip(axes[0], PAIRS):
-        for name in names:
-            m = res.get((name, total))
-            if m is None:
-                continue
-            col, ls = STYLE[name.split("-")[0]]
-            y = [r["y0_d"] for r in m["profile"]] + [m["profile"][-1]["y1_d"]]
-            ax.stairs([r["cumulative"] for r in m["profile"]], y, color=col, ls=ls, lw=1.4,
-                      label=f"{name} ({m['summary']['first_exits']} exited, "
-                            f"stop {1e3 * m['summary']['t_end']:.3g} ms)")
-        ax.set_xlabel("y (grain diameters)")
-        ax.set_ylabel("grains exited once, at y or higher")
-        ax.set_title(f"{total} grains: {title}", fontsize=8)
-        ax.legend(fontsize=6)
-    return plots.save(fig, path)
+def imposed_dp(case_dir, name) -> float:
+    """The pressure difference (Pa) a run of :data:`RUNS` holds: the case's Darcy drive at
+    its scale (:func:`darcy_drive`) for Darcy and the pressure-driven SIMPLE run; NaN for
+    an inflow."""
+    model, d, extra = RUNS[name]
+    if model == "darcy" or extra.get("drive") == "pressure":
+        return darcy_drive(case_dir, d)["dp_Pa"]
+    return float("nan")
 
 
-#: the pairs of the figure and the table: (label, Darcy run, SIMPLE run)
-PAIRS = (("seed's scales: Darcy 42 um, SIMPLE 4 mm", "darcy-seed", "simple-seed"),
-         ("100 um, before: SIMPLE cell / cell", "darcy-matched", "simple-matched-cell"),
-         ("100 um, after: SIMPLE smoothed / undisturbed", "darcy-matched", "simple-matched"),
-         ("100 um, SIMPLE smoothed / cell (the bed recipe)", "darcy-matched",
-          "simple-matched-bed"))
-
-
-def shape_gap(profiles, a, b, total) -> float:
-    """Largest difference between two runs' cumulative profiles (``profiles`` rows of the
-    profiles CSV), each divided by its number of exited grains."""
-    def cum(run):
-        c = np.array([float(r["cumulative"]) for r in profiles
-                      if r["run"] == run and int(r["total"]) == total])
-        return c / c[0] if c.size and c[0] > 0 else c
-    ca, cb = cum(a), cum(b)
-    return float(np.abs(ca - cb).max()) if ca.size == cb.size and ca.size else float("nan")
-
-
-def table(rows, profiles=()) -> str:
-    """Markdown: a row per run (grains, d, inflow, coupling, stop, exits, drive) and per
-    pair (:data:`PAIRS`) the SIMPLE / Darcy ratio of the exits and, with ``profiles``,
-    :func:`shape_gap`."""
-    by = {(r["run"], int(r["total"])): r for r in rows}
-    out = ["| grains | run | d | inflow (m/s) | SIMPLE coupling | stop (ms) | stop (tau) "
-           "| exited once | fraction of the mobile | median height (d) | dp (Pa) "
-           "| flow (U0) | gas force on the mobile / their weight | wall (s) |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for (name, total), r in by.items():
-        coup = f"{r['coupling']} / {r['slip']}" if r["coupling"] else ""
-        u = float(r["inflow_m_s"])
-        out.append(f"| {total} | {name} | {float(r['d_m']) * 1e6:.4g} um | "
-                   f"{'' if u != u else f'{u:.4g}'} | {coup} | {1e3 * float(r['t_end']):.3g} | "
-                   f"{float(r['t_end_tau']):.4g} | "
-                   f"{r['first_exits']} | {float(r['exited_fraction']):.3f} | "
-                   f"{float(r['median_height_d']):.3g} | {float(r['dp_Pa']):.4g} | "
-                   f"{float(r['flux_U0']):.3g} | {float(r['force_over_weight']):.3g} | "
-                   f"{float(r['wall_s']):.0f} |")
-    out += ["", "| grains | pairing | Darcy | SIMPLE | SIMPLE / Darcy | largest gap of the "
-            "normalised cumulative curves |", "|---|---|---|---|---|---|"]
-    for total in sorted({t for _, t in by}):
-        for label, a, b in PAIRS:
-            if (a, total) in by and (b, total) in by:
-                na, nb = int(by[(a, total)]["first_exits"]), int(by[(b, total)]["first_exits"])
-                gap = shape_gap(profiles, a, b, total)
-                out.append(f"| {total} | {label} | {na} | {nb} | {nb / na:.2f} | "
-                           f"{'' if gap != gap else f'{gap:.3f}'} |")
-    return "\n".join(out)
+def _committed(folder):
+    """The rows of the committed CSVs under ``folder`` ([] where there are none)."""
+    import csv
+    out = []
+    for name in ("dispersion_scales.csv", "dispersion_scales_profiles.csv"):
+        path = Path(folder) / name
+        if path.exists():
+            with open(path, newline="") as fh:
+                out.append(list(csv.DictReader(fh)))
+        else:
+            out.append([])
+    return out
 
 
 def main(argv=None):
@@ -286,19 +266,16 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=1)
     a = ap.parse_args(argv)
     if a.table:
-        import csv
         folder = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
                       "figures")
-        with open(folder / "dispersion_scales.csv", newline="") as fh, \
-                open(folder / "dispersion_scales_profiles.csv", newline="") as fp:
-            print(table(list(csv.DictReader(fh)), list(csv.DictReader(fp))))
+        print(table(*_committed(folder)))
         return
     r = study(a.case, tuple(int(t) for t in a.totals.split(",")), tuple(a.runs.split(",")),
               a.out, workers=a.workers)
     for row in r["table"]:
         print(f"{row['run']:20s} {row['total']} grains, d = {row['d_m'] * 1e6:.4g} um, "
-              f"inflow {row['inflow_m_s']:.4g} m/s: {row['first_exits']} exited once, stop "
-              f"{row['t_end_tau']:.4g} tau, {row['wall_s']:.0f} s wall")
+              f"{_drive(row)}: {row['first_exits']} exited once, stop "
+              f"{row['t_end_tau']:.4g} tau, {row['wall_s']:.0f} s wall, {row['status']}")
     for p in r["paths"]:
         print(p)
 
