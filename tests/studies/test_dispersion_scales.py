@@ -165,3 +165,20 @@ def test_a_variant_replaces_its_own_rows_of_the_committed_table_and_keeps_the_ot
         ("darcy-matched", 1600, "old"), ("darcy-matched", 2010, "old"),
         ("simple-matched", 1600, "old"), ("simple-matched", 2010, "new"),
         ("simple-matched-dp", 1600, "new"), ("simple-matched-dp", 2010, "new")]
+
+
+def test_under_darcys_pressure_difference_the_fixed_medium_passes_more_gas_under_simple():
+    """docs/studies/dispersion.md, "the same drive": the fixed medium alone at 100 um under
+    dP = 52.97 Pa passes, by definition, the case's mapped flow 4.1572 U0 under Darcy, and
+    5.59 U0 under SIMPLE smoothed / undisturbed, steady after 30 gas steps of 0.2 tau (the
+    same flow after 60 to 1e-4): SIMPLE's medium is the more permeable, so the collapse of
+    its flow with mobile grains in the way is theirs, not the medium's."""
+    from fvdem_studies.dispersion.same_drive import fixed_medium_flow
+    ov = {**S.scale_overrides(CASE, S.MATCHED_D), **S.pressure_sides(CASE)}
+    darcy = fixed_medium_flow(CASE, {**ov, "fluid.model": "darcy"})
+    assert darcy == pytest.approx(4.1572, rel=2e-5)
+    simple = {n: fixed_medium_flow(CASE, {**ov, "fluid.model": "simple", **S.SMOOTHED},
+                                   steps=n) for n in (30, 60)}
+    assert simple[30] == pytest.approx(simple[60], rel=1e-4)
+    assert simple[60] == pytest.approx(5.59, rel=0.01)
+    assert simple[60] > 1.3 * darcy

@@ -55,3 +55,25 @@ def fixed_medium_flow(case_dir, overrides=None, steps=60, step_tau=0.2) -> float
             sim.fluid.advance(sim.particles, step_tau * tau, k * step_tau * tau)
     g = sim.fluid.grid
     return float(section_flux(sim, g.origin[1] + 0.5 * g.ly) / g.lx / case.scales["U0"])
+
+
+#: the fixed-medium comparison: label -> (model, extra overrides)
+MEDIUM = {"Darcy": ("darcy", {}),
+          "SIMPLE cell / cell": ("simple", {}),
+          "SIMPLE smoothed / undisturbed": ("simple", {
+              "fluid.simple.coupling.void_fraction": "smoothed",
+              "fluid.simple.coupling.slip": "undisturbed"}),
+          "SIMPLE smoothed / cell": ("simple", {
+              "fluid.simple.coupling.void_fraction": "smoothed"}),
+          "SIMPLE smoothed / undisturbed, viscous": ("simple", {
+              "fluid.simple.coupling.void_fraction": "smoothed",
+              "fluid.simple.coupling.slip": "undisturbed", "fluid.simple.viscous": True})}
+
+
+def medium_flows(case_dir, diameter) -> dict:
+    """{label: flow (U0)} of :data:`MEDIUM`: the fixed medium alone at grain ``diameter``
+    under the case's Darcy pressure difference (:func:`pressure_sides`), every model."""
+    from fvdem_studies.dispersion.scales import scale_overrides
+    ov = {**scale_overrides(case_dir, diameter), **pressure_sides(case_dir)}
+    return {label: fixed_medium_flow(case_dir, {**ov, "fluid.model": model, **extra})
+            for label, (model, extra) in MEDIUM.items()}

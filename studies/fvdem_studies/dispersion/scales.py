@@ -21,6 +21,10 @@ end time and outputs in the new tau), :data:`RUNS` the study's runs:
   (the Darcy flow through the fixed medium in U0, scale-free);
 * ``simple-matched-bed``: the same with docs/coupling.md's bed recipe (smoothed, cell
   slip): the undisturbed slip is for the dilute mobile grains, not for the clusters.
+* ``simple-matched-dp``, ``simple-matched-bed-dp``, ``simple-matched-dp-viscous``: SIMPLE
+  at 100 um driven as Darcy is, the case's Darcy pressures on the bottom and the top
+  (0.008 P0 = 52.97 Pa; :mod:`fvdem_studies.dispersion.same_drive`), with the dilute
+  recipe, the bed recipe and the dilute recipe with the viscous gas.
 
 ``python -m fvdem_studies.dispersion.scales cases/dispersion [--totals 2010]`` runs them as
 one sweep (``CASE/sweep/scales-<run>-<total>/``) and writes ``dispersion_scales.csv``,
@@ -60,7 +64,9 @@ RUNS = {"darcy-seed": ("darcy", None, {}),
                                                      "fluid.simple.coupling.slip": "cell"}),
         "simple-matched-dp": ("simple", MATCHED_D, {**SMOOTHED, "drive": "pressure"}),
         "simple-matched-bed-dp": ("simple", MATCHED_D, {**SMOOTHED, "drive": "pressure",
-                                                        "fluid.simple.coupling.slip": "cell"})}
+                                                        "fluid.simple.coupling.slip": "cell"}),
+        "simple-matched-dp-viscous": ("simple", MATCHED_D, {**SMOOTHED, "drive": "pressure",
+                                                            "fluid.simple.viscous": True})}
 RAMP_TAU, END_TAU, OUTPUT_TAU, CHECKPOINT_TAU = 2.0, 600.0, 2.0, 10.0
 
 
@@ -259,6 +265,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--table", action="store_true",
                     help="print the table of the committed CSV (runs nothing)")
+    ap.add_argument("--fixed-medium", action="store_true",
+                    help="print the flow the case's Darcy pressure difference drives through "
+                         "the fixed medium alone at the matched scale, each model (~30 s)")
     ap.add_argument("case", nargs="?", default="cases/dispersion")
     ap.add_argument("--totals", default="2010", help="grains in all, comma-separated")
     ap.add_argument("--runs", default=",".join(RUNS), help="of " + ", ".join(RUNS))
@@ -269,6 +278,12 @@ def main(argv=None):
         folder = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
                       "figures")
         print(table(*_committed(folder)))
+        return
+    if a.fixed_medium:
+        from fvdem_studies.dispersion.same_drive import medium_flows
+        dp = darcy_drive(a.case, MATCHED_D)["dp_Pa"]
+        for label, q in medium_flows(a.case, MATCHED_D).items():
+            print(f"{label:40s} {q:.4g} U0 through the fixed medium at dP = {dp:.4g} Pa")
         return
     r = study(a.case, tuple(int(t) for t in a.totals.split(",")), tuple(a.runs.split(",")),
               a.out, workers=a.workers)

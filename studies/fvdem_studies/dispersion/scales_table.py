@@ -22,7 +22,9 @@ PAIRS = (("seed's scales: Darcy 42 um, SIMPLE 4 mm", "darcy-seed", "simple-seed"
          ("100 um, the same drive: SIMPLE smoothed / undisturbed, dP held", "darcy-matched",
           "simple-matched-dp"),
          ("100 um, the same drive: SIMPLE smoothed / cell, dP held", "darcy-matched",
-          "simple-matched-bed-dp"))
+          "simple-matched-bed-dp"),
+         ("100 um, the same drive, viscous gas: SIMPLE smoothed / undisturbed, dP held",
+          "darcy-matched", "simple-matched-dp-viscous"))
 
 
 def merged(old, new, order) -> list:
@@ -44,8 +46,11 @@ def figure(rows, profiles, total, path):
     the grains exited once at y or higher against y (``rows``, ``profiles``: the CSVs')."""
     from fvdem_studies import plots
     by = {(r["run"], int(float(r["total"]))): r for r in rows}
-    fig, axes = plots.figure(len(PAIRS), 3.8, 0.85)
-    for ax, (title, *names) in zip(axes[0], PAIRS):
+    ncols = -(-len(PAIRS) // 2)
+    fig, axes = plots.figure(ncols, 3.8, 0.85, nrows=2)
+    for ax in axes.flat[len(PAIRS):]:
+        ax.set_visible(False)
+    for ax, (title, *names) in zip(axes.flat, PAIRS):
         for name in names:
             prof = _profile(profiles, name, total)
             if not prof or (name, total) not in by:
