@@ -182,3 +182,17 @@ def test_under_darcys_pressure_difference_the_fixed_medium_passes_more_gas_under
     assert simple[30] == pytest.approx(simple[60], rel=1e-4)
     assert simple[60] == pytest.approx(5.59, rel=0.01)
     assert simple[60] > 1.3 * darcy
+
+
+def test_darcy_driven_as_simple_is_gets_the_mapped_inflow_and_holds_no_pressure_difference():
+    """``darcy-matched-q``: Darcy at 100 um with SIMPLE's drive, the mapped inflow
+    4.1572 U0 (0.3399 m/s at U0 = 0.0817 m/s) at the bottom, the top at 0."""
+    ov = S.sweep_runs(CASE, (2010,), ("darcy-matched-q",))["scales-darcy-matched-q-2010"]
+    case = fvdem.load_case(CASE, ov)
+    assert case.fluid.model == "darcy"
+    bottom = case.fluid.boundaries["bottom"].patches[0]
+    assert bottom.kind == "velocity"
+    assert bottom.value[1] == pytest.approx(4.1572 * S.scales(CASE, S.MATCHED_D)["U0"],
+                                            rel=1e-12)
+    assert bottom.value[1] == pytest.approx(0.3399, rel=1e-3)
+    assert np.isnan(S.imposed_dp(CASE, "darcy-matched-q"))

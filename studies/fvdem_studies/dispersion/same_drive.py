@@ -77,3 +77,38 @@ def medium_flows(case_dir, diameter) -> dict:
     ov = {**scale_overrides(case_dir, diameter), **pressure_sides(case_dir)}
     return {label: fixed_medium_flow(case_dir, {**ov, "fluid.model": model, **extra})
             for label, (model, extra) in MEDIUM.items()}
+
+
+def floor_layer(run_dir, height_d=2.0) -> dict:
+    """The free grains on the floor at a run's last output: how many have their centre
+    within ``height_d`` grain diameters of the bottom, and their mean vertical gas force
+    over their weight (``force_over_weight``; all the free grains': ``all_free``)."""
+    import numpy as np
+
+    import fvdem
+    r = fvdem.read(run_dir)
+    case = fvdem.load_case(run_dir)
+    p = r.particles(-1)
+    free = ~np.asarray(p["fixed"], bool)
+    rad = np.asarray(p["radius"], float)
+    y = np.asarray(p["position"], float)[:, 1] - case.domain.origin[1]
+    fw = np.asarray(p["fluid_force"], float)[:, 1] / (
+        4.0 / 3.0 * np.pi * rad**3 * case.particles.density * 9.81)
+    low = free & (y < height_d * float(case.mean_diameter))
+    return {"time_s": float(r.times[-1]), "on_floor": int(low.sum()),
+            "force_over_weight": float(fw[low].mean()) if low.any() else float("nan"),
+            "all_free": float(fw[free].mean())}
+
+
+def print_floor(case_dir, names, totals):
+    """Print :func:`floor_layer` of the runs ``names`` x ``totals`` found under
+    ``case_dir/sweep`` (``scales-<name>-<total>``)."""
+    from pathlib import Path
+    for name in names:
+        for total in totals:
+            run = Path(case_dir) / "sweep" / f"scales-{name}-{total}"
+            if (run / "case.resolved.toml").exists():
+                f = floor_layer(run)
+                print(f"{name:26s} {total}: at {1e3 * f['time_s']:.3g} ms {f['on_floor']} "
+                      f"free grains within 2 d of the floor, F/W "
+                      f"{f['force_over_weight']:.3g} (all free grains {f['all_free']:.3g})")

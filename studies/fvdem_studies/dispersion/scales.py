@@ -24,7 +24,8 @@ end time and outputs in the new tau), :data:`RUNS` the study's runs:
 * ``simple-matched-dp``, ``simple-matched-bed-dp``, ``simple-matched-dp-viscous``: SIMPLE
   at 100 um driven as Darcy is, the case's Darcy pressures on the bottom and the top
   (0.008 P0 = 52.97 Pa; :mod:`fvdem_studies.dispersion.same_drive`), with the dilute
-  recipe, the bed recipe and the dilute recipe with the viscous gas.
+  recipe, the bed recipe and the dilute recipe with the viscous gas; ``darcy-matched-q``:
+  Darcy driven as SIMPLE is (the inflow 4.1572 U0).
 
 ``python -m fvdem_studies.dispersion.scales cases/dispersion [--totals 2010]`` runs them as
 one sweep (``CASE/sweep/scales-<run>-<total>/``) and writes ``dispersion_scales.csv``,
@@ -40,8 +41,8 @@ from pathlib import Path
 import numpy as np
 
 from fvdem_studies.dispersion.same_drive import darcy_drive, fixed_medium_flow, pressure_sides  # noqa: F401
-from fvdem_studies.dispersion.scales_table import (PAIRS, _drive, figure, merged,  # noqa: F401
-                                                   shape_gap, table)
+from fvdem_studies.dispersion.scales_table import (PAIRS, _drive, committed,  # noqa: F401
+                                                   figure, merged, shape_gap, table)
 
 #: grain diameter of the matched scale, m (grain Reynolds number ~2 at the inflow)
 MATCHED_D = 1.0e-4
@@ -66,7 +67,8 @@ RUNS = {"darcy-seed": ("darcy", None, {}),
         "simple-matched-bed-dp": ("simple", MATCHED_D, {**SMOOTHED, "drive": "pressure",
                                                         "fluid.simple.coupling.slip": "cell"}),
         "simple-matched-dp-viscous": ("simple", MATCHED_D, {**SMOOTHED, "drive": "pressure",
-                                                            "fluid.simple.viscous": True})}
+                                                            "fluid.simple.viscous": True}),
+        "darcy-matched-q": ("darcy", MATCHED_D, {"drive": "inflow"})}
 RAMP_TAU, END_TAU, OUTPUT_TAU, CHECKPOINT_TAU = 2.0, 600.0, 2.0, 10.0
 
 
@@ -150,8 +152,11 @@ def sweep_runs(case_dir, totals=(2010,), names=tuple(RUNS), overrides=None) -> d
                   "fluid.boundaries.bottom": {"velocity": [0.0, u]},
                   "contact.stiffness": seed_stiffness(case_dir, d)}
         extra = dict(extra)
-        if extra.pop("drive", None) == "pressure":
+        how = extra.pop("drive", None)
+        if how == "pressure":
             extra.update(pressure_sides(case_dir))
+        elif how == "inflow":     # Darcy driven as SIMPLE is: the mapped inflow
+            extra["fluid.boundaries.bottom"] = {"velocity": [0.0, u_case]}
         for total in totals:
             out[f"scales-{name}-{total}"] = {**base[f"{model}-{total}"], **ov, **extra}
     return out
@@ -223,7 +228,7 @@ def study(case_dir, totals=(2010,), names=tuple(RUNS), out=None, overrides=None,
             rows[-1]["t_end"] = float(t.group(1)) if t else float("nan")
             rows[-1]["t_end_tau"] = rows[-1]["t_end"] / d["tau"]
         prof += [{"run": name, "total": int(total), **r} for r in m["profile"]]
-    all_rows, all_prof = _committed(out)
+    all_rows, all_prof = committed(out)
     all_rows = merged(all_rows, rows, tuple(RUNS))
     for r in all_rows:      # rows written before the column: the imposed dp from the runs
         if r.get("dp_imposed_Pa") in (None, ""):
@@ -242,23 +247,9 @@ def imposed_dp(case_dir, name) -> float:
     its scale (:func:`darcy_drive`) for Darcy and the pressure-driven SIMPLE run; NaN for
     an inflow."""
     model, d, extra = RUNS[name]
-    if model == "darcy" or extra.get("drive") == "pressure":
+    if extra.get("drive", "pressure" if model == "darcy" else None) == "pressure":
         return darcy_drive(case_dir, d)["dp_Pa"]
     return float("nan")
-
-
-def _committed(folder):
-    """The rows of the committed CSVs under ``folder`` ([] where there are none)."""
-    import csv
-    out = []
-    for name in ("dispersion_scales.csv", "dispersion_scales_profiles.csv"):
-        path = Path(folder) / name
-        if path.exists():
-            with open(path, newline="") as fh:
-                out.append(list(csv.DictReader(fh)))
-        else:
-            out.append([])
-    return out
 
 
 def main(argv=None):
@@ -268,6 +259,9 @@ def main(argv=None):
     ap.add_argument("--fixed-medium", action="store_true",
                     help="print the flow the case's Darcy pressure difference drives through "
                          "the fixed medium alone at the matched scale, each model (~30 s)")
+    ap.add_argument("--floor", action="store_true",
+                    help="print, for the runs of --runs and --totals under CASE/sweep, the "
+                         "free grains within 2 d of the floor at the last output")
     ap.add_argument("case", nargs="?", default="cases/dispersion")
     ap.add_argument("--totals", default="2010", help="grains in all, comma-separated")
     ap.add_argument("--runs", default=",".join(RUNS), help="of " + ", ".join(RUNS))
@@ -277,7 +271,11 @@ def main(argv=None):
     if a.table:
         folder = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
                       "figures")
-        print(table(*_committed(folder)))
+        print(table(*committed(folder)))
+        return
+    if a.floor:
+        from fvdem_studies.dispersion.same_drive import print_floor
+        print_floor(a.case, a.runs.split(","), a.totals.split(","))
         return
     if a.fixed_medium:
         from fvdem_studies.dispersion.same_drive import medium_flows

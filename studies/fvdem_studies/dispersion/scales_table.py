@@ -24,7 +24,26 @@ PAIRS = (("seed's scales: Darcy 42 um, SIMPLE 4 mm", "darcy-seed", "simple-seed"
          ("100 um, the same drive: SIMPLE smoothed / cell, dP held", "darcy-matched",
           "simple-matched-bed-dp"),
          ("100 um, the same drive, viscous gas: SIMPLE smoothed / undisturbed, dP held",
-          "darcy-matched", "simple-matched-dp-viscous"))
+          "darcy-matched", "simple-matched-dp-viscous"),
+         ("100 um, the same drive, inflow held: Darcy, SIMPLE smoothed / undisturbed",
+          "darcy-matched-q", "simple-matched"),
+         ("100 um, the same drive, inflow held: Darcy, SIMPLE smoothed / cell",
+          "darcy-matched-q", "simple-matched-bed"))
+
+
+def committed(folder):
+    """The rows of the committed CSVs under ``folder`` (scales, profiles; [] where none)."""
+    import csv
+    from pathlib import Path
+    out = []
+    for name in ("dispersion_scales.csv", "dispersion_scales_profiles.csv"):
+        path = Path(folder) / name
+        if not path.exists():
+            out.append([])
+            continue
+        with open(path, newline="") as fh:
+            out.append(list(csv.DictReader(fh)))
+    return out
 
 
 def merged(old, new, order) -> list:
