@@ -19,15 +19,15 @@ PAIRS = (("seed's scales: Darcy 42 um, SIMPLE 4 mm", "darcy-seed", "simple-seed"
          ("100 um, after: SIMPLE smoothed / undisturbed", "darcy-matched", "simple-matched"),
          ("100 um, SIMPLE smoothed / cell (the bed recipe)", "darcy-matched",
           "simple-matched-bed"),
-         ("100 um, the same drive: SIMPLE smoothed / undisturbed, dP held", "darcy-matched",
+         ("100 um, dP held for both: SIMPLE smoothed / undisturbed", "darcy-matched",
           "simple-matched-dp"),
-         ("100 um, the same drive: SIMPLE smoothed / cell, dP held", "darcy-matched",
+         ("100 um, dP held for both: SIMPLE smoothed / cell", "darcy-matched",
           "simple-matched-bed-dp"),
-         ("100 um, the same drive, viscous gas: SIMPLE smoothed / undisturbed, dP held",
+         ("100 um, dP held for both: SIMPLE smoothed / undisturbed, viscous",
           "darcy-matched", "simple-matched-dp-viscous"),
-         ("100 um, the same drive, inflow held: Darcy, SIMPLE smoothed / undisturbed",
+         ("100 um, inflow held for both: SIMPLE smoothed / undisturbed",
           "darcy-matched-q", "simple-matched"),
-         ("100 um, the same drive, inflow held: Darcy, SIMPLE smoothed / cell",
+         ("100 um, inflow held for both: SIMPLE smoothed / cell",
           "darcy-matched-q", "simple-matched-bed"))
 
 
