@@ -170,8 +170,9 @@ def permeability(cell, overrides, fraction=0.14):
     return kappa, kappa / carman_kozeny(eps3, d), (nx, ny)
 
 
-def lone_table(name, ov, reynolds, res, quick, cells=CELLS):
-    """The lone-grain table of one coupling: CSV (unless quick) and Markdown."""
+def lone_table(name, ov, reynolds, res, quick, cells=CELLS, save=None):
+    """The lone-grain table of one coupling: CSV (unless quick; as ``save`` when given)
+    and Markdown."""
     rows = []
     for re in reynolds:
         row = {"Re": re}
@@ -180,8 +181,8 @@ def lone_table(name, ov, reynolds, res, quick, cells=CELLS):
             row[f"{cell:g}d"] = round(ratio, 4)
             row[f"change_{cell:g}d"] = f"{change:.1e}"
         rows.append(row)
-    if not quick:
-        write_table(res / f"coupling_mesh_{name}.csv", rows)
+    if save or not quick:
+        write_table(res / f"coupling_mesh_{save or name}.csv", rows)
     print(f"\nLone grain, coupling = {name}: F / F_SN(U) (d = 1 mm, Wen-Yu)\n")
     print("| Re | " + " | ".join(f"{c:g} d" for c in cells) + " |")
     print("|---|" + "---|" * len(cells))
@@ -289,8 +290,31 @@ def permeability_table(name, ov, res):
               f"{r['kappa_over_ck']:.3f} | {r['kappa_over_2d']:.3f} |")
 
 
+def render(names, res):
+    """The Markdown lone-grain tables of committed results files (``--table``): one row per
+    Re, one column per cell size, F / F_SN(U) to 3 decimals (the docs' generated blocks)."""
+    import csv
+    for k, name in enumerate(names):
+        with open(res / f"coupling_mesh_{name}.csv", newline="") as f:
+            rows = list(csv.DictReader(f))
+        cols = [c for c in rows[0] if c != "Re" and not c.startswith("change_")]
+        if k:
+            print()
+        print("| Re | " + " | ".join(f"{c[:-1]} d" for c in cols) + " |")
+        print("|---|" + "---|" * len(cols))
+        for r in rows:
+            print(f"| {float(r['Re']):g} | "
+                  + " | ".join(f"{float(r[c]):.3f}" if r[c] else "" for c in cols) + " |")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--table", nargs="+", metavar="NAME",
+                    help="print the lone-grain tables of benchmarks/results/"
+                         "coupling_mesh_NAME.csv (no run)")
+    ap.add_argument("--save", metavar="NAME",
+                    help="write the lone-grain CSV as coupling_mesh_NAME.csv, also with "
+                         "--re or --cells")
     ap.add_argument("--coupling", nargs="+", default=list(DEFAULT_COUPLINGS),
                     choices=list(COUPLINGS))
     ap.add_argument("--tall", type=int, nargs="?", const=TALL, metavar="H",
@@ -305,6 +329,8 @@ def main(argv=None):
                     help="one of the two measurements (default: both)")
     a = ap.parse_args(argv)
     res = ROOT / "benchmarks" / "results"
+    if a.table:
+        return render(a.table, res)
     reynolds = tuple(a.re) if a.re else (1.0, 50.0) if a.quick else REYNOLDS
     cells = tuple(a.cells) if a.cells else CELLS
     global H, GRAIN
@@ -319,7 +345,8 @@ def main(argv=None):
         if a.width and "fluid.simple.coupling.void_fraction" in ov:
             ov["fluid.simple.coupling.width"] = a.width * D
         if a.only != "permeability":
-            lone_table(name, ov, reynolds, res, a.quick or bool(a.re or a.cells), cells)
+            lone_table(name, ov, reynolds, res, a.quick or bool(a.re or a.cells), cells,
+                       a.save)
         if a.quick or a.only == "lone":
             continue
         permeability_table(name, ov, res)

@@ -143,7 +143,11 @@ def test_each_run_has_a_logger_of_its_own(make_case):
 
 def test_banner_says_when_the_dem_steps_on_one_thread(case_dir, capsys):
     # below PARALLEL_MIN grains the engine steps serially whatever --threads says
+    import numba
+
     from fvdem.particles.engine import PARALLEL_MIN
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("numba started with one thread: --threads 2 is refused (tested apart)")
     d = case_dir("box", {"time.end": 0.002})
     assert main(["run", str(d), "--threads", "2", "--no-progress"]) == 0
     out = capsys.readouterr().out
