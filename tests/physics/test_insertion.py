@@ -4,7 +4,8 @@ grain; every grain is placed wholly inside its box overlapping no other grain; t
 grains' mass is the sum of the inserted grains' masses to round-off (and with an outlet,
 present + removed = inserted, by id); a run resumed from a checkpoint gives the same
 bits as the uninterrupted run (frictionless and frictional contacts); the sizes follow
-the stated distribution; bad values are refused in one line.
+the stated distribution; bad values are refused in one line; both gas models take the
+new grains (SIMPLE: the gas volume balance holds across an insertion; restarts exact).
 """
 
 from __future__ import annotations
@@ -181,12 +182,112 @@ def test_bad_values_are_one_line_exit_2(case_dir, capsys, over, why):
     assert len(err) == 1 and why in err[0], err
 
 
-def test_a_gas_model_is_refused_in_one_line(make_case):
-    with pytest.raises(fvdem.CaseError) as ei:
-        make_case("twogas", {"particles.insert": [
-            {"box": [0.0, 0.032, 0.032, 0.064], "rate": 100.0}]})
-    assert len(ei.value.problems) == 1 and "needs fluid.model = \"none\"" in \
-        ei.value.problems[0]
+# -- insertion into a gas case (FluidModel.on_insert) -------------------------------------
+# the fixed square bed of the "bed" base with an upward inflow of 0.01 m/s and a pressure
+# top, 2000 grains/s falling in above it
+GAS_BED = {"domain.gravity": [0.0, -9.81], "time.end": 0.02, "output.interval": 0.01,
+           "particles.insert": [{"box": [0.0, 0.14, 0.088, 0.176], "rate": 2000.0,
+                                 "velocity": [0.0, -0.3]}]}
+
+
+def test_simple_gas_sees_the_inserted_grains_from_their_insertion(make_case):
+    """SIMPLE with an insertion. The void fraction eps0 the continuity equation (seed eq.
+    3.2) starts a gas step from is, in every cell, that of the last gas step's grains plus
+    the grains inserted since at the places they were inserted (to round-off): the pressure
+    solve sees their motion since their insertion and no source from their appearance.
+    With it, the gas volume balance of every gas step, inflow - outflow - sum (eps -
+    eps0) V / dt_gas with that eps0, is within the solver's tolerance
+    (fluid.simple.tolerance = 1e-5) of the inflow; and the count is rate x time within one
+    grain at every step."""
+    case = make_case("bed", GAS_BED)
+    sim = fvdem.Simulation(case, write=False)
+    n0 = sim.particles.n
+    m, g = sim.fluid, sim.fluid.grid
+    cell = g.dx * g.dy
+    st = {"n": n0, "new": np.zeros(g.shape), "want": None}
+    lag, worst, bal = [], [], []
+
+    def check(s):
+        p = s.particles
+        lag.append(2000.0 * s.time - (p.n - n0))
+        if p.n > st["n"]:  # just placed: where the gas model must count them
+            st["new"] = st["new"] + m.ex.solid_area(p.position[st["n"]:], p.radius[st["n"]:])
+            st["n"] = p.n
+        if s.step_count % s.fluid_every:
+            return
+        if st["want"] is not None:  # the gas step since the last call
+            worst.append(float(np.abs(m.eps0 - st["want"]).max()))
+            fx, fy = m.face_flux()
+            net = ((fx[0].sum() - fx[-1].sum()) * g.dy
+                   + (fy[:, 0].sum() - fy[:, -1].sum()) * g.dx)
+            gain = ((m.void_fraction - st["want"]).sum() * cell) / (s.dt * s.fluid_every)
+            bal.append((net - gain) / (0.01 * 0.088))
+        st["want"] = m.eps3(m.solid2 + st["new"])  # eps0 of the next gas step
+        st["new"] = np.zeros(g.shape)
+
+    sim.add_callback("gas", check, IterationInterval(1))
+    sim.run()
+    assert sim.particles.n - n0 == 40 == sim.activities["insert"].total
+    assert min(lag) >= -1e-9 and max(lag) < 1.0
+    assert len(worst) >= 15 and max(worst) < 1e-12, worst
+    assert max(abs(b) for b in bal) < 1e-5, bal
+
+
+@pytest.mark.parametrize("model", ["simple", "darcy"])
+def test_resumed_gas_run_with_insertion_gives_the_same_bits(case_dir, model):
+    """Both gas models with an insertion: straight to 0.02 s, against to 0.01 s then
+    --resume --set time.end=0.02: the same grains (rate x time of them) and the same gas
+    state (fields, previous grains, forces), bit for bit."""
+    over = {"fluid.model": model, "particles.region": [
+        {"fill": "random", "box": [0.0, 0.0, 0.032, 0.032], "count": 30}], "particles.insert": [
+        {"box": [0.0, 0.036, 0.032, 0.064], "rate": 1000.0, "velocity": [0.0, -0.2]}]}
+    a = case_dir("twogas", over, name="straight")
+    b = case_dir("twogas", {**over, "time.end": 0.01}, name="split")
+    sa = fvdem.Simulation(fvdem.load_case(a))
+    sa.run()
+    fvdem.Simulation(fvdem.load_case(b)).run()
+    sb = fvdem.Simulation(fvdem.load_case(b, {"time.end": 0.02}), resume=True)
+    sb.run()
+    assert sa.particles.n == sb.particles.n == 30 + 20
+    for k in ("id", "position", "velocity", "angular_velocity", "fluid_force"):
+        assert np.array_equal(getattr(sa.particles, k), getattr(sb.particles, k)), k
+    ga, gb = sa.fluid.state(), sb.fluid.state()
+    assert ga.keys() == gb.keys()
+    for k in ga:
+        assert np.array_equal(np.asarray(ga[k]), np.asarray(gb[k])), k
+    assert np.abs(sa.particles.fluid_force[30:]).max() > 0  # the new grains feel the gas
+
+
+def test_darcy_takes_the_inserted_grains_at_once(make_case):
+    """Darcy with an insertion: at each insertion the fields are rebuilt from the grains of
+    the last gas step plus the new ones where they are placed, the pressure is unchanged
+    (the gas the grains displace leaves with them), and the new grains get the gas force
+    of those fields at once (the force per unit area gathered over their discs, eq. 2.13);
+    rate x time of them by the end."""
+    case = make_case("twogas", {"fluid.model": "darcy", "particles.region": [
+        {"fill": "random", "box": [0.0, 0.0, 0.032, 0.032], "count": 30}],
+        "particles.insert": [{"box": [0.0, 0.036, 0.032, 0.064], "rate": 1000.0}]})
+    sim = fvdem.Simulation(case, write=False)
+    m = sim.fluid
+    st = {"n": sim.particles.n, "grains": None, "P": None}
+    seen = []
+
+    def check(s):
+        p = s.particles
+        if p.n > st["n"] and st["grains"] is not None:
+            k = st["n"]
+            if (s.step_count - 1) % s.fluid_every:  # no gas step since the last call
+                assert np.array_equal(m._grains[0][:k], st["grains"])
+                assert np.array_equal(m.pressure, st["P"])
+            assert np.array_equal(m._grains[0][k:], p.position[k:])
+            F, _ = m.dep.gather_area(p.position[k:], p.area[k:], m.force_n)
+            assert np.array_equal(p.fluid_force[k:], F)
+            seen.append(float(np.abs(F).max()))
+        st["n"], st["grains"], st["P"] = p.n, m._grains[0].copy(), m.pressure.copy()
+
+    sim.add_callback("darcy", check, IterationInterval(1))
+    sim.run()
+    assert sim.particles.n == 30 + 20 and len(seen) >= 15 and min(seen) > 0
 
 
 def test_an_indexed_override_and_the_resolved_case(case_dir):

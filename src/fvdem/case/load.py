@@ -194,14 +194,13 @@ def _units_note(file, scales) -> str:
             f"1 U0 = {scales['U0']:.6g} m/s, 1 P0 = {scales['P0']:.6g} Pa; docs/darcy.md)")
 
 
-def _inserts(raw, arrays, secs, fluid, f, problems) -> list:
+def _inserts(raw, arrays, secs, f, problems) -> list:
     """The ``[[particles.insert]]`` tables, checked; with them a case may start empty."""
     inserts = arrays["particles.insert"]
     if inserts or (raw.get("particles") or {}).get("insert"):  # grains come during the run
         problems[:] = [p for p in problems if "no grains: give 'particles.file'" not in p]
         from fvdem.particles.insert import check_inserts
-        check_inserts(inserts, secs["domain"], fluid.model, secs["particles"].diameter, f,
-                      problems)
+        check_inserts(inserts, secs["domain"], secs["particles"].diameter, f, problems)
     return inserts
 
 
@@ -252,7 +251,7 @@ def _validated(raw, file, cdir, overrides, problems, csv_scale) -> Case:
     if n_bad and not regions and (raw.get("particles") or {}).get("region") not in (None, []):
         # the regions were given but refused above: "no grains" would be a second, wrong line
         problems[:] = [p for p in problems if "no grains: give 'particles.file'" not in p]
-    inserts = _inserts(raw, arrays, secs, fluid, f, problems)
+    inserts = _inserts(raw, arrays, secs, f, problems)
     check_probes(arrays["output.probe"], secs["domain"], fluid, f, problems)
     check_stops(arrays["time.stop"], arrays["output.probe"], f, problems, secs["domain"], fluid)
     from fvdem.case.timing import check_averages

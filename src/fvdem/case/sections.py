@@ -355,8 +355,9 @@ class Insert:
     s) the grains owed, floor(rate (t - start)), are placed; one that finds no free place
     waits for the next time. Each grain is a row of `postProcessing/inserted.csv`
     (time, id, x, y, vx, vy, diameter); the count placed is in the checkpoints, so a
-    resumed run inserts the same grains. Without a gas model only (`fluid.model =
-    "none"`). See docs/running.md "Insertion during the run"."""
+    resumed run inserts the same grains. Every gas model takes the new grains (SIMPLE
+    from its next gas step on, with no continuity source from their appearance; Darcy at
+    once). See docs/running.md "Insertion during the run"."""
 
     box: list[float] = option(unit="m", length=4, doc="[x0, y0, x1, y1] of the region the "
                                                       "grains are placed in.")

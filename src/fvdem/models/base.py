@@ -86,6 +86,11 @@ class FluidModel:
         """Grains where ``keep`` (N,) is False leave the run (an outlet), before
         ``particles`` drop them: shrink the model's per-grain state."""
 
+    def on_insert(self, first, particles) -> None:
+        """Grains ``first`` .. ``particles.n - 1`` were appended (``[[particles.insert]]``),
+        after ``particles`` and the DEM engine grew: grow the model's per-grain state (the
+        reverse of :meth:`on_remove`)."""
+
     def face_flux(self):
         """Superficial gas velocity ``(qx (nx+1, ny), qy (nx, ny+1))`` on the faces, m/s."""
         raise NotImplementedError(f"model {self.name!r} has no gas mesh")

@@ -147,9 +147,10 @@ def grow(sim, pos, vel, radii, ids) -> None:
     rs.count = np.concatenate([rs.count, np.zeros(len(radii), dtype=rs.count.dtype)])
 
 
-def check_inserts(inserts, domain, fluid_model, particles_diameter, f, problems) -> None:
+def check_inserts(inserts, domain, particles_diameter, f, problems) -> None:
     """One problem line per inconsistent ``[[particles.insert]]`` table (the box inside the
-    domain and wider than the largest grain, a window that can insert, no gas model)."""
+    domain and wider than the largest grain, a window that can insert; every gas model
+    takes new grains, ``FluidModel.on_insert``)."""
     (x0, y0), (lx, ly) = domain.origin, domain.size
     for k, s in enumerate(inserts):
         w = f"{f}: 'particles.insert[{k}]'"
@@ -173,11 +174,6 @@ def check_inserts(inserts, domain, fluid_model, particles_diameter, f, problems)
                             "be above 'start' (s; default: no end)")
         if not all(math.isfinite(v) for v in s.velocity):
             problems.append(f"{w}.velocity = {s.velocity!r} must be finite numbers, in m/s")
-        if fluid_model != "none":
-            problems.append(f"{w}: inserting grains during the run needs fluid.model = "
-                            f"\"none\" (got {fluid_model!r}; the gas models do not take new "
-                            "grains yet): insert without gas, then start the gas case from "
-                            "that state (fvdem new NAME --from CASE --at TIME)")
 
 
 def insert_lines(inserts, particles_diameter, end) -> list[str]:

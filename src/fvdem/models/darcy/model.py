@@ -287,6 +287,30 @@ class DarcyModel(DarcyOutput, FluidModel):
             self._grains = tuple(a[keep] for a in self._grains)
         self._grain_buf = None
 
+    def on_insert(self, first, particles):
+        """Grains ``first`` .. appended by an insertion: the fields are rebuilt at once from
+        the grains of the last gas step plus the new ones where they are inserted (so a
+        restart's :meth:`refresh` rebuilds the same fields from the saved grains), the
+        force per unit area follows from them, and the new grains feel it at once (eq.
+        2.13, as :meth:`on_reinsert` gives it). The pressure is not changed: the gas their
+        volume displaces leaves the gas (``phi P`` of their cells drops by their volume
+        fraction x P), as an outlet's grains give theirs back; the next gas step deposits
+        every grain where it is then."""
+        m = particles.n - int(first)
+        if m <= 0:
+            return
+        if self._grains is None or self._grains[0].shape[0] != first:
+            self._grain_buf = None  # the next gas step deposits every grain
+            return
+        pos = np.concatenate([self._grains[0], particles.position[first:]])
+        vel = np.concatenate([self._grains[1], particles.velocity[first:]])
+        self._build(pos, vel, particles.area)
+        self._update_force()
+        F, _ = self.dep.gather_area(particles.position[first:], particles.area[first:],
+                                    self.force_n)
+        particles.fluid_force[first:] = F
+        self._forces_sum = particles.fluid_force.sum(axis=0)
+
     def set_state(self, state):
         if "pressure" in state:
             self.pressure = np.array(state["pressure"], dtype=float).reshape(self.grid.shape)

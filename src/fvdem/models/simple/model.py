@@ -218,6 +218,28 @@ class SimpleFluid(SimpleOutput, FluidModel):
         if self._forces.shape[0] == keep.size:
             self._forces = self._forces[keep]
 
+    def on_insert(self, first, particles):
+        """Grains ``first`` .. appended by an insertion: their share of the solid area is
+        added to the stored previous solid area at the places they are inserted, as if they
+        had been there at the last gas step, so that ``eps - eps0`` (the continuity
+        equation's source, seed eq. 3.2) sees only their motion since, not their
+        appearance (the gas their volume displaces leaves the balance, as an outlet's grains
+        give theirs back in :meth:`on_remove`). The per-grain arrays of the last gas step
+        grow; the new grains feel the gas, and enter the void fraction and the exchange,
+        from the next gas step on."""
+        m = particles.n - int(first)
+        if m <= 0:
+            return
+        pos = np.array(particles.position[first:], dtype=float)
+        r = np.array(particles.radius[first:], dtype=float)
+        if self._pos_prev.shape[0] == first:
+            if self._solid_prev is not None:
+                self._solid_prev = self._solid_prev + self.ex.solid_area(pos, r)
+            self._pos_prev = np.concatenate([self._pos_prev, pos])
+            self._radius_prev = np.concatenate([self._radius_prev, r])
+        if self._forces.shape[0] == first:
+            self._forces = np.concatenate([self._forces, np.zeros((m, 2))])
+
     def _grains_prev(self, particles, velocity):
         """The grains as the last gas step saw them (positions, radii), with ``velocity``."""
         r = self._radius_prev

@@ -126,7 +126,9 @@ class Insertion(Activity):
         K = len(self.specs)
         ids = self.n0 + K * np.arange(i0, i0 + m, dtype=np.int64) + k
         vel = np.tile(np.asarray(s.velocity, float), (m, 1))
+        first = p.n
         ins.grow(sim, pos, vel, 0.5 * d[:m], ids)
+        sim.fluid.on_insert(first, sim.particles)  # the gas model's per-grain state grows
         self.placed[k] += m
         if self.csv is not None:
             ot = sim.output_time
