@@ -234,13 +234,19 @@ def test_simple_gas_sees_the_inserted_grains_from_their_insertion(make_case):
 
 
 @pytest.mark.parametrize("model", ["simple", "darcy"])
-def test_resumed_gas_run_with_insertion_gives_the_same_bits(case_dir, model):
-    """Both gas models with an insertion: straight to 0.02 s, against to 0.01 s then
-    --resume --set time.end=0.02: the same grains (rate x time of them) and the same gas
-    state (fields, previous grains, forces), bit for bit."""
-    over = {"fluid.model": model, "particles.region": [
-        {"fill": "random", "box": [0.0, 0.0, 0.032, 0.032], "count": 30}], "particles.insert": [
-        {"box": [0.0, 0.036, 0.032, 0.064], "rate": 1000.0, "velocity": [0.0, -0.2]}]}
+@pytest.mark.parametrize("start", ["bed", "empty"])
+def test_resumed_gas_run_with_insertion_gives_the_same_bits(case_dir, model, start):
+    """Both gas models with an insertion, over an outlet floor (grains leave and arrive
+    between gas steps: both hooks interleave), from 30 grains or from none: straight to
+    0.02 s, against to 0.01 s then --resume --set time.end=0.02: the same grains (present
+    + gone = rate x time + initial) and the same gas state (fields, previous grains,
+    forces), bit for bit."""
+    n0 = 30 if start == "bed" else 0
+    region = [{"fill": "random", "box": [0.0, 0.0, 0.032, 0.032], "count": 30,
+               "velocity": [0.0, -1.0]}] if n0 else []
+    over = {"fluid.model": model, "particles.region": region,
+            "domain.boundaries.bottom": "outlet", "particles.insert": [
+                {"box": [0.0, 0.036, 0.032, 0.064], "rate": 1000.0, "velocity": [0.0, -2.0]}]}
     a = case_dir("twogas", over, name="straight")
     b = case_dir("twogas", {**over, "time.end": 0.01}, name="split")
     sa = fvdem.Simulation(fvdem.load_case(a))
@@ -248,14 +254,16 @@ def test_resumed_gas_run_with_insertion_gives_the_same_bits(case_dir, model):
     fvdem.Simulation(fvdem.load_case(b)).run()
     sb = fvdem.Simulation(fvdem.load_case(b, {"time.end": 0.02}), resume=True)
     sb.run()
-    assert sa.particles.n == sb.particles.n == 30 + 20
+    assert sa.particles.n == sb.particles.n
+    assert sa.particles.n + sa.outlet.total == n0 + 20 == sb.particles.n + sb.outlet.total
+    assert sa.outlet.total > 0 or not n0
     for k in ("id", "position", "velocity", "angular_velocity", "fluid_force"):
         assert np.array_equal(getattr(sa.particles, k), getattr(sb.particles, k)), k
     ga, gb = sa.fluid.state(), sb.fluid.state()
     assert ga.keys() == gb.keys()
     for k in ga:
         assert np.array_equal(np.asarray(ga[k]), np.asarray(gb[k])), k
-    assert np.abs(sa.particles.fluid_force[30:]).max() > 0  # the new grains feel the gas
+    assert np.abs(sa.particles.fluid_force[-5:]).max() > 0  # the new grains feel the gas
 
 
 def test_darcy_takes_the_inserted_grains_at_once(make_case):
