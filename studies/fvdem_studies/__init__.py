@@ -10,7 +10,7 @@ def checkout_root() -> Path:
     """The source checkout whose ``cases/`` and ``docs/`` the studies read and write: the
     one this package lies in (an editable install), else the current directory when it is
     one (``pip install .`` and run from the checkout, as CI does), else the former."""
-    here = Path(__file__).resolve().parents[1]
+    here = Path(__file__).resolve().parents[2]
     for root in (here, Path.cwd()):
         if (root / "cases").is_dir() and (root / "docs").is_dir():
             return root

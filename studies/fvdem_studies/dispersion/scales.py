@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from fvdem_studies.dispersion.same_drive import darcy_drive, fixed_medium_flow, pressure_sides  # noqa: F401
+from fvdem_studies import checkout_root
 from fvdem_studies.dispersion.scales_table import (PAIRS, _drive, committed,  # noqa: F401
                                                    figure, merged, shape_gap, table)
 
@@ -199,7 +200,7 @@ def study(case_dir, totals=(2010,), names=tuple(RUNS), out=None, overrides=None,
     from fvdem_studies.dispersion import measure
     from fvdem_studies.runs import write_table
     case_dir = Path(case_dir)
-    out = Path(out) if out is not None else Path(__file__).resolve().parents[3] / "docs" / \
+    out = Path(out) if out is not None else checkout_root() / "docs" / \
         "studies" / "figures"
     runs = sweep_runs(case_dir, totals, names, overrides)
     table = run_sweep(case_dir, runs=runs, overrides=overrides, workers=workers,
@@ -269,7 +270,7 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=1)
     a = ap.parse_args(argv)
     if a.table:
-        folder = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
+        folder = Path(a.out or checkout_root() / "docs" / "studies" /
                       "figures")
         print(table(*committed(folder)))
         return

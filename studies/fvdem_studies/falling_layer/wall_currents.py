@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from fvdem_studies import checkout_root
 
 OPTIONS = ("own", "cell-average")
 KEY = "fluid.simple.coupling.grain_velocity"
@@ -81,7 +82,7 @@ def study(case_dir="cases/simple-falling-layer", out=None, start=0.03, until=0.1
     the CSV (a row per column) and the figure under ``out`` (docs/studies/figures)."""
     from fvdem_studies import plots
     from fvdem_studies.runs import write_table
-    out = Path(out) if out is not None else Path(__file__).resolve().parents[3] / "docs" / \
+    out = Path(out) if out is not None else checkout_root() / "docs" / \
         "studies" / "figures"
     res = {o: profile(case_dir, {**(overrides or {}), KEY: o}, start, until) for o in OPTIONS}
     rows = [{"x_m": float(x), **{f"q_{o.replace('-', '_')}": float(res[o]["q"][i])
@@ -129,7 +130,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.table:
         import csv
-        path = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
+        path = Path(a.out or checkout_root() / "docs" / "studies" /
                     "figures") / "falling_layer_wall_currents.csv"
         with open(path, newline="") as fh:
             print(table(list(csv.DictReader(fh))))

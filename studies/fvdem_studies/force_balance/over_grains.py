@@ -30,6 +30,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+from fvdem_studies import checkout_root
 
 BOXES = (10 / 9, 2.0, 2.5, 4.0, 5.0)     # l0 (seed 4.1)
 WIDTHS = (40.0, 80.0, 160.0)            # l0
@@ -104,7 +105,7 @@ def study(out=None):
     """:func:`over_grains` for the seed's set; writes the CSV and the figure under ``out``
     (default docs/studies/figures)."""
     from fvdem_studies.runs import write_table
-    out = Path(out) if out is not None else Path(__file__).resolve().parents[3] / "docs" / \
+    out = Path(out) if out is not None else checkout_root() / "docs" / \
         "studies" / "figures"
     rows = over_grains()
     return rows, [write_table(out / "force_balance_over_grains.csv", rows),
@@ -143,7 +144,7 @@ def main(argv=None):
                     help="print the tables of the committed CSV (runs nothing)")
     a = ap.parse_args(argv)
     if a.table:
-        path = Path(a.out or Path(__file__).resolve().parents[3] / "docs" / "studies" /
+        path = Path(a.out or checkout_root() / "docs" / "studies" /
                     "figures") / "force_balance_over_grains.csv"
         with open(path, newline="") as fh:
             print(table(list(csv.DictReader(fh))))

@@ -47,8 +47,9 @@ from fvdem.analysis.permeability import (box_porosity, box_void_fraction,  # noq
                                          carman_kozeny, closure_permeability,
                                          permeability_simple)
 from fvdem_studies.runs import write_table  # noqa: E402
+from fvdem_studies import checkout_root  # noqa: E402
 
-CASE = Path(__file__).resolve().parents[3] / "cases" / "permeability-simple"
+CASE = checkout_root() / "cases" / "permeability-simple"
 CELLS = (2.5, 1.25, 0.625)                 # cell size / d: 16 x 24, 32 x 48, 64 x 96
 FRACTIONS = (0.27, 0.14)                   # 2-D area fractions: porosity 0.73, 0.86
 SEEDS = (1, 2)

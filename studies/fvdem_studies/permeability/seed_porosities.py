@@ -42,8 +42,9 @@ from fvdem.analysis.permeability import carman_kozeny, closure_permeability  # n
 from fvdem.coupling.mapping import void_fraction_3d  # noqa: E402
 from fvdem_studies.permeability import darcy, mesh  # noqa: E402
 from fvdem_studies.runs import write_table  # noqa: E402
+from fvdem_studies import checkout_root  # noqa: E402
 
-DARCY_CASE = Path(__file__).resolve().parents[3] / "cases" / "permeability-darcy"
+DARCY_CASE = checkout_root() / "cases" / "permeability-darcy"
 POROSITIES = (0.70, 0.73, 0.76, 0.80, 0.83, 0.86)
 SEEDS = (1, 2)
 SEED_POINTS = ((0.73, 1.25), (0.75, 1.30), (0.86, 2.0))    # seed 5.3 (porosity, kappa/CK)

@@ -23,8 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from fvdem_studies.runs import read_table
+from fvdem_studies import checkout_root
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = checkout_root()
 RESULTS = ROOT / "benchmarks" / "results"
 FIGURES = ROOT / "docs" / "studies" / "figures"
 #: the lone-grain couplings of benchmarks/coupling_mesh.py, by gas model
