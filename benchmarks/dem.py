@@ -260,21 +260,24 @@ def copy_bandwidth(mb=256, repeat=7):
 
 def step_bytes(eng):
     """Bytes one frictionless step moves between memory and the core, counted from the
-    arrays its two passes touch: each array read once per pass (neighbours' rows are
+    arrays its three passes touch: each array read once per pass (neighbours' rows are
     reused from cache), a written array once more (write-back), list build amortised
     out. Pass 1 (verlet_first): position, velocity (read + write), force, fluid force,
-    mass, radius, fixed, predicted velocity (write), flags (write), list positions;
-    pass 2 (forces): position, predicted velocity, radius, mass, fixed, the list (offsets,
-    neighbours, dashpots), force (write), velocity (read + write), fluid force."""
-    p = eng.p
-    m = int(eng.nstart[-1])
+    mass, radius, fixed, list positions, packed rows [x, y, v~, r] (write), flags (write);
+    pass 2 (hooke_pairs): each pair's grains, dashpot and force (write), the rows;
+    pass 3 (hooke_sums): slots, entry offsets, entries, pair forces, rows, mass, fixed,
+    force (write), velocity (read + write), fluid force."""
+    p, half = eng.p, eng.half
+    m = half.npair
     first = (2 * p.position.nbytes + 2 * p.velocity.nbytes + p.force.nbytes
              + p.fluid_force.nbytes + p.mass.nbytes + p.radius.nbytes + p.fixed.nbytes
-             + eng.vpred.nbytes + eng.flags.nbytes + eng.pos0.nbytes)
-    second = (p.position.nbytes + eng.vpred.nbytes + p.radius.nbytes + p.mass.nbytes
-              + p.fixed.nbytes + eng.nstart.nbytes + m * (eng.nbr.itemsize + eng.etp.itemsize)
-              + p.force.nbytes + 2 * p.velocity.nbytes + p.fluid_force.nbytes)
-    return first + second
+             + eng.pos0.nbytes + 2 * eng.rows.nbytes + eng.flags.nbytes)
+    pairs = (m * (eng.ga.itemsize + eng.gb.itemsize + half.etp.itemsize)
+             + 2 * half.pf.nbytes + eng.rows.nbytes)
+    sums = (eng.order.nbytes + half.gstart.nbytes + half.gent.nbytes + half.pf.nbytes
+            + eng.rows.nbytes + p.mass.nbytes + p.fixed.nbytes + 2 * p.force.nbytes
+            + 2 * p.velocity.nbytes + p.fluid_force.nbytes)
+    return first + pairs + sums
 
 
 def floor_worker(n, steps):

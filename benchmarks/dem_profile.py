@@ -25,7 +25,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-KERNELS = {"particles.kernels": ("verlet_first", "forces", "list_count", "list_fill",
+KERNELS = {"particles.kernels": ("verlet_first", "hooke_pairs", "hooke_sums", "pack_rows",
                                  "build_cells", "gather", "max_disp2"),
            "particles.friction.kernels": ("verlet_first", "pair_forces", "grain_sums", "pack"),
            "particles.pairs.kernels": ("half_count", "half_fill", "grain_entries",

@@ -7,6 +7,7 @@ import numba as nb
 import numpy as np
 
 from fvdem.jit import JIT
+from fvdem.particles.kernels import edge_weight, min_image, wall_contact
 
 
 @nb.njit(**JIT)
@@ -57,3 +58,72 @@ def brute_force_forces(pos, vel, radius, mass, fixed, k, eta, c_zeta, mode, per_
         force[i, 0] = fx
         force[i, 1] = fy
     return npairs // 2
+
+
+@nb.njit(**JIT)
+def full_list_forces(pos, vd, radius, mass, fixed, k, eta, c_zeta, wm, mode, per_x, per_y,
+                     lx, ly, dt_edge, reach, bounds, kinds, force):
+    """The frictionless Hooke forces as the full-list kernel summed them before the half
+    list (tests only): every grain evaluates each of its pairs from its own side and adds
+    them in the order of the neighbours' indices (here all grains, O(N^2): pairs beyond the
+    edge reach add nothing), then its spring walls."""
+    n = pos.shape[0]
+    for i in range(n):
+        fx = 0.0
+        fy = 0.0
+        imi = 0.0 if fixed[i] else 1.0 / mass[i]
+        for t in range(n):
+            imt = 0.0 if fixed[t] else 1.0 / mass[t]
+            if t == i or imi + imt == 0.0:
+                continue
+            dx = min_image(pos[i, 0] - pos[t, 0], per_x, lx)
+            dy = min_image(pos[i, 1] - pos[t, 1], per_y, ly)
+            rsum = radius[i] + radius[t]
+            d2 = dx * dx + dy * dy
+            dvx = vd[i, 0] - vd[t, 0]
+            dvy = vd[i, 1] - vd[t, 1]
+            if d2 >= rsum * rsum:
+                if dt_edge <= 0.0:
+                    continue
+                lim = rsum + min(0.5 * dt_edge * np.sqrt(dvx * dvx + dvy * dvy), reach)
+                if d2 >= lim * lim:
+                    continue
+            if d2 == 0.0:
+                continue
+            d = np.sqrt(d2)
+            inv = 1.0 / d
+            nx = dx * inv
+            ny = dy * inv
+            delta = rsum - d
+            vn = dvx * nx + dvy * ny
+            w = edge_weight(delta, vn, dt_edge)
+            if w == 0.0:
+                continue
+            et = eta + c_zeta * np.sqrt(k / (imi + imt))
+            if mode == 1:
+                dvx = vn * nx
+                dvy = vn * ny
+            fx += w * (k * delta * nx - et * dvx)
+            fy += w * (k * delta * ny - et * dvy)
+        if not fixed[i]:
+            for side in range(4):
+                is_wall, delta, nx, ny = wall_contact(kinds, bounds, side, pos[i, 0], pos[i, 1],
+                                                      radius[i])
+                if not is_wall or delta < -reach:
+                    continue
+                vn = -(vd[i, 0] * nx + vd[i, 1] * ny)
+                w = edge_weight(delta, vn, dt_edge)
+                if w == 0.0:
+                    continue
+                if mode == 1:
+                    dvx = -vn * nx
+                    dvy = -vn * ny
+                else:
+                    dvx = vd[i, 0]
+                    dvy = vd[i, 1]
+                kw = wm[side, 0]
+                etw = wm[side, 1] + wm[side, 2] * np.sqrt(kw * mass[i])
+                fx += w * (kw * delta * nx - etw * dvx)
+                fy += w * (kw * delta * ny - etw * dvy)
+        force[i, 0] = fx
+        force[i, 1] = fy

@@ -126,22 +126,19 @@ class DEMEngine:
         self.rs = np.zeros(n)
         self.ims = np.zeros(n)
         self.sc = np.zeros(n, dtype=np.int64)
-        self.vpred = np.zeros((n, 2))
+        self.rows = np.zeros((n, 5))  # [x, y, vx, vy, r] per grain: the contact pass's input
         self.stats = np.zeros((n, 3))
         self.flags = np.zeros(n, dtype=np.int8)  # 1 byte a grain: written every step
-        self.nstart = np.zeros(n + 1, dtype=np.int64)
-        self.cnt = np.zeros(n, dtype=np.int64)
-        self.nbr = np.zeros(0, dtype=np.int32)  # grain indices (N < 2^31): half the bytes
-        self.etp = np.zeros(0)
-        self._ims_orig = None
+        self.ga = self.gb = np.zeros(0, dtype=np.int32)  # grains of each pair (frictionless)
         self.pos0 = np.zeros((n, 2))
         self.builds = 0
         self._valid = False
         self._disp2 = 0.0
         self.last_stats = {"contacts": 0, "max_overlap": 0.0}
         self.history = ContactHistory(n) if self.frictional else None
-        # frictional path: the half list (each pair once, grains sorted in space)
-        self.half = HalfList(n) if self.frictional else None
+        # the half list (each pair once, grains sorted in space); the frictionless kernels
+        # need no packed slot rows and two force columns
+        self.half = HalfList(n) if self.frictional else HalfList(n, cols=2, rows=False)
 
     # -- cell list and neighbour list ------------------------------------------
     def _setup_cells(self, dmax=None):
@@ -192,33 +189,16 @@ class DEMEngine:
                       self.ncy, self.rowmajor, self.cell_of, self.cell_start, self.order)
         K.gather(self.order, self.cell_of, p.position, p.radius, p.mass, p.fixed, self.ps,
                  self.rs, self.ims, self.sc)
+        self.half.build(self, self.law)
         if self.frictional:
-            self.half.build(self, self.law)
             self.history.after_build(self.half, self.order)
-        else:
-            self._build_full()
+        else:  # the pairs' grains (N < 2^31), for the frictionless kernels
+            self.ga = self.order[self.half.pa].astype(np.int32)
+            self.gb = self.order[self.half.pb].astype(np.int32)
         self.pos0[...] = p.position
         self._valid = True
         self._disp2 = 0.0
         self.builds += 1
-
-    def _build_full(self):
-        """The frictionless path's full list: every grain lists all its neighbours."""
-        p = self.p
-        args = (self.ps, self.rs, self.ims, self.sc, self.order, self.cell_start, self.ncx,
-                self.ncy, self.rowmajor, self.per_x, self.per_y, self.lx, self.ly, self.skin)
-        K.list_count(*args, self.cnt)
-        self.nstart[0] = 0
-        np.cumsum(self.cnt, out=self.nstart[1:])
-        total = int(self.nstart[-1])
-        if self.nbr.size < total:
-            self.nbr = np.zeros(int(1.25 * total) + 16, dtype=np.int32)
-            self.etp = np.zeros(self.nbr.size)
-        if self._ims_orig is None:
-            self._ims_orig = np.where(p.fixed, 0.0, 1.0 / p.mass)
-        law = self.law
-        K.list_fill(*args, self.nstart, self.nbr, self.etp, law.k, law.eta, law.c_zeta,
-                    self._ims_orig)
 
     def _ensure_list(self, disp2):
         if not self._valid or disp2 > (0.25 * self.skin) ** 2:
@@ -226,20 +206,29 @@ class DEMEngine:
 
     # -- forces -------------------------------------------------------------
     def _forces(self, vel, want_stats, h, dt_spring=0.0):
-        p, law = self.p, self.law
+        p = self.p
         if self.frictional:
             frictional_forces(self, vel, want_stats, h, dt_spring)
         else:
-            K.forces(p.position, vel, p.radius, p.mass, p.fixed, self.nstart, self.nbr, self.etp,
-                     law.k, self._wall_rows, law.mode_code, self.per_x, self.per_y,
-                     self.lx, self.ly, self.dt_edge, self.reach, self.bounds, self.kinds,
-                     p.force, self.stats, want_stats, p.velocity, p.fluid_force, self.gx,
-                     self.gy, h)
+            if vel is not None:  # a force evaluation at fixed time (else verlet_first's rows)
+                K.pack_rows(p.position, vel, p.radius, self.rows)
+            self._hooke(want_stats, h)
         if want_stats:
             st = self.stats
             pairs = int(st[:, 0].sum()) // 2
             self.last_stats = {"contacts": pairs + int(st[:, 2].sum()),
                                "max_overlap": float(st[:, 1].max()) if p.n else 0.0}
+
+    def _hooke(self, want_stats, h):
+        """The frictionless contact pass on the grains' packed rows (``self.rows``)."""
+        p, law, half = self.p, self.law, self.half
+        K.hooke_pairs(self.rows, self.ga, self.gb, half.etp, law.k, law.mode_code, self.per_x,
+                      self.per_y, self.lx, self.ly, self.dt_edge, self.reach, half.pf, half.pov,
+                      want_stats)
+        K.hooke_sums(self.rows, p.mass, p.fixed, self.order, half.gstart, half.gent, half.pf,
+                     half.pov, self._wall_rows, law.mode_code, self.dt_edge, self.reach,
+                     self.bounds, self.kinds, p.force, self.stats, want_stats, p.velocity,
+                     p.fluid_force, self.gx, self.gy, h)
 
     def compute_forces(self, vel=None, want_stats=False):
         """Contact + wall forces at the current positions into ``particles.force``.
@@ -327,10 +316,10 @@ class DEMEngine:
             self._forces(None, want_stats, 0.5 * dt, dt)
         elif self.integrator == "verlet":
             disp2, nflag = K.verlet_first(p.position, p.velocity, p.force, p.fluid_force, p.mass,
-                                          p.radius, p.fixed, self.gx, self.gy, dt, self.vpred,
+                                          p.radius, p.fixed, self.gx, self.gy, dt, self.rows,
                                           self.bounds, self.kinds, self.flags, self.pos0, *geo)
             self._ensure_list(disp2)
-            self._forces(self.vpred, want_stats, 0.5 * dt)
+            self._forces(None, want_stats, 0.5 * dt)
         else:
             self._ensure_list(self._disp2)
             self._forces(p.velocity, want_stats, 0.0)

@@ -15,11 +15,16 @@ c_zeta = 2 zeta(e)).
 Contacts are found with a cell list (seed 3.1.1, Figs 3.1-3.2) whose cells are
 one largest diameter plus a skin wide, built by a counting sort; from it a
 Verlet neighbour list of all pairs within r_i + r_j + skin is built, and rebuilt
-only when some grain has moved a quarter of the skin since. Every grain keeps
-all its neighbours (a full list, sorted by index) and sums its own pair forces;
-the loop is therefore race-free under ``prange`` and gives bit-identical results
-for any number of threads and any rebuild schedule. Each pair force is computed
-from exactly negated differences on both sides, so F_ji = -F_ij exactly.
+only when some grain has moved a quarter of the skin since. The list holds each
+pair once (the half list of :mod:`fvdem.particles.pairs`): :func:`hooke_pairs`
+evaluates each pair's force once into a per-pair buffer (Newton's third law), and
+:func:`hooke_sums` lets every grain add its pairs' entries in the order of its
+neighbours' grain indices, then its spring walls. Each loop writes only its own rows,
+so it is race-free under ``prange``; the order of every sum depends on grain indices
+only, so the bits are the same for any number of threads and any rebuild schedule.
+The second grain of a pair gets exactly -F_ij: the same bits as a grain evaluating
+the pair from its own side (every difference changes sign exactly), so the sums are
+those of a full list summed in neighbour order (the kernel before the half list).
 """
 
 from __future__ import annotations
@@ -177,166 +182,111 @@ def min_image(dx, per, length):
 
 
 @nb.njit(parallel=True, **JIT)
-def list_count(ps, rs, ims, sc, order, cell_start, ncx, ncy, rowmajor, per_x, per_y, lx, ly,
-               cut, cnt):
-    """Number of list neighbours of each grain: pairs closer than r_i + r_j + cut.
+def hooke_pairs(rows, ga, gb, etp, k, mode, per_x, per_y, lx, ly, dt_edge, reach, pf, pov,
+                want_stats):
+    """Frictionless pair forces of the half list, each pair once (Newton's third law).
 
-    Pairs of two fixed grains are never listed (they exert nothing on each other).
-    ``cnt`` is indexed by the original grain index.
+    ``ga``, ``gb`` are the grains of each listed pair (the half list of
+    :mod:`fvdem.particles.pairs`), ``etp`` its dashpot coefficient eta_ij (kg/s); ``rows``
+    the grains' packed [x, y, vx, vy, r] (:func:`verlet_first`, :func:`pack_rows`).
+    ``pf[p]`` (P, 2) receives the force on the pair's first grain (N), the contact law of
+    the module docstring with the edge weight; the second grain's force is ``-pf[p]``, and
+    exactly so, since every difference (position, velocity) changes sign under the swap and
+    the products keep their magnitudes. ``pov[p]`` (want_stats): overlap / smaller radius
+    of a pair in contact, else 0.
     """
-    n = ps.shape[0]
-    for s in nb.prange(n):
-        cnt[order[s]] = _scan(s, ps, rs, ims, sc, order, cell_start, ncx, ncy, rowmajor, per_x,
-                              per_y, lx,                              ly, cut, cnt, 0, False)
-
-
-@nb.njit(parallel=True, **JIT)
-def list_fill(ps, rs, ims, sc, order, cell_start, ncx, ncy, rowmajor, per_x, per_y, lx, ly, cut,
-              nstart,
-              nbr, etp, k, eta, c_zeta, ims_orig):
-    """Write the neighbours of each grain into ``nbr[nstart[i]:nstart[i + 1]]``, sorted.
-
-    Sorting each grain's list by neighbour index makes every force sum independent of
-    when the list was built, so results are the same bits for any rebuild schedule,
-    thread count, or restart point. ``etp`` receives each listed pair's dashpot
-    coefficient eta_ij = eta + c_zeta sqrt(k m*_ij) (masses do not change).
-    """
-    n = ps.shape[0]
-    for s in nb.prange(n):
-        i = order[s]
-        a = nstart[i]
-        m = _scan(s, ps, rs, ims, sc, order, cell_start, ncx, ncy, rowmajor, per_x, per_y, lx, ly,
-                  cut,
-                  nbr, a, True)
-        for u in range(a + 1, a + m):  # insertion sort: lists are short
-            jn = nbr[u]
-            v = u - 1
-            while v >= a and nbr[v] > jn:
-                nbr[v + 1] = nbr[v]
-                v -= 1
-            nbr[v + 1] = jn
-        imi = ims[s]
-        for u in range(a, a + m):
-            etp[u] = eta + c_zeta * np.sqrt(k / (imi + ims_orig[nbr[u]]))
-
-
-@nb.njit(inline="always", **JIT)
-def _scan(s, ps, rs, ims, sc, order, cell_start, ncx, ncy, rowmajor, per_x, per_y, lx, ly, cut,
-          out, a,
-          write):
-    xi = ps[s, 0]
-    yi = ps[s, 1]
-    ri = rs[s]
-    cx, cy = cell_xy(sc[s], ncx, ncy, rowmajor)
-    m = 0
-    for ddy in range(-1, 2):
-        iy = cy + ddy
-        if iy < 0 or iy >= ncy:
-            if not per_y:
+    for p in nb.prange(ga.shape[0]):
+        i = ga[p]
+        t = gb[p]
+        pf[p, 0] = 0.0
+        pf[p, 1] = 0.0
+        if want_stats:
+            pov[p] = 0.0
+        dx = min_image(rows[i, 0] - rows[t, 0], per_x, lx)
+        dy = min_image(rows[i, 1] - rows[t, 1], per_y, ly)
+        rsum = rows[i, 4] + rows[t, 4]
+        d2 = dx * dx + dy * dy
+        dvx = rows[i, 2] - rows[t, 2]
+        dvy = rows[i, 3] - rows[t, 3]
+        if d2 >= rsum * rsum:
+            if dt_edge <= 0.0:
                 continue
-            iy = (iy + ncy) % ncy
-        for ddx in range(-1, 2):
-            ix = cx + ddx
-            if ix < 0 or ix >= ncx:
-                if not per_x:
-                    continue
-                ix = (ix + ncx) % ncx
-            c = cell_id(ix, iy, ncx, ncy, rowmajor)
-            for t in range(cell_start[c], cell_start[c + 1]):
-                if t == s or ims[s] + ims[t] == 0.0:
-                    continue
-                dx = min_image(xi - ps[t, 0], per_x, lx)
-                dy = min_image(yi - ps[t, 1], per_y, ly)
-                rc = ri + rs[t] + cut
-                if dx * dx + dy * dy < rc * rc:
-                    if write:
-                        out[a + m] = order[t]
-                    m += 1
-    return m
+            lim = rsum + min(0.5 * dt_edge * np.sqrt(dvx * dvx + dvy * dvy), reach)
+            if d2 >= lim * lim:
+                continue
+        if d2 == 0.0:
+            continue
+        d = np.sqrt(d2)
+        inv = 1.0 / d
+        nx = dx * inv
+        ny = dy * inv
+        delta = rsum - d
+        vn = dvx * nx + dvy * ny
+        w = edge_weight(delta, vn, dt_edge)
+        if w == 0.0:
+            continue
+        et = etp[p]
+        if mode == 1:
+            dvx = vn * nx
+            dvy = vn * ny
+        pf[p, 0] = w * (k * delta * nx - et * dvx)
+        pf[p, 1] = w * (k * delta * ny - et * dvy)
+        if want_stats and delta > 0.0:
+            pov[p] = delta / min(rows[i, 4], rows[t, 4])
 
 
 @nb.njit(parallel=True, **JIT)
-def forces(pos, vd, radius, mass, fixed, nstart, nbr, etp, k, wm, mode,  # noqa: C901
-           per_x, per_y, lx, ly, dt_edge, reach, bounds, kinds, force, stats, want_stats, vel,
-           ext, gx, gy, h):
-    """Contact and spring-wall forces of every grain, then (h > 0) the closing half kick.
+def hooke_sums(rows, mass, fixed, order, gstart, gent, pf, pov, wm, mode, dt_edge, reach,
+               bounds, kinds, force, stats, want_stats, vel, ext, gx, gy, h):
+    """Each grain's sum of its pair forces, its spring walls, then (h > 0) the half kick.
+
+    Slot ``s`` (grain ``order[s]``) adds its entries ``gent[gstart[s]:gstart[s + 1]]``
+    (entry 2 p + side: +pf[p] as the pair's first grain, -pf[p] as its second) in the order
+    of its neighbours' grain indices: the order, and the terms, of the full list's sum
+    before the half list (every grain evaluating all its pairs), so the bits are those,
+    for any thread count and any rebuild schedule.
 
     Parameters
     ----------
-    pos, vd : positions (N,2) m and the velocities used by the dashpots (N,2) m/s
-    radius, mass, fixed : (N,) grain data
-    nstart, nbr, etp : neighbour list (CSR, each grain's neighbours sorted by index) and
-        each entry's dashpot coefficient eta_ij, kg/s
-    k, mode : contact law (see module docstring)
+    rows : (N, 5) [x, y, vx, vy, r] (:func:`verlet_first`); mass, fixed : (N,)
+    order, gstart, gent, pf, pov : the half list's slots and entries, the pair buffers
     wm : (4, 3) per wall side [k_w (N/m), eta_w (kg/s), c_zeta_w]: the wall's dashpot is
         eta_w + c_zeta_w sqrt(k_w m) (a wall has infinite mass)
-    per_x, per_y, lx, ly : periodic axes and periods, m
-    dt_edge : step for the contact-edge weight (0 disables), s
-    reach : largest distance beyond r_i + r_j the edge weight may look, m
-    bounds, kinds : domain (xmin, xmax, ymin, ymax), side codes
-    force : (N,2) out, N; stats : (N,3) out [grain contacts, largest overlap / radius,
+    mode, dt_edge, reach : contact law, step of the edge weight (0: none), its reach (m)
+    bounds, kinds : domain (xmin, xmax, ymin, ymax, ...), side codes
+    force : (N, 2) out, N; stats : (N, 3) out [grain contacts, largest overlap / radius,
         wall contacts]
     vel, ext, gx, gy, h : v += h ((force + ext)/m + g) for free grains when h > 0
-
-    Every grain sums its own pair forces in the order of its sorted list, so the
-    loop is race-free and gives the same bits for any number of threads.
     """
-    n = pos.shape[0]
-    for i in nb.prange(n):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        vxi = vd[i, 0]
-        vyi = vd[i, 1]
-        ri = radius[i]
+    for s in nb.prange(order.shape[0]):
+        i = order[s]
+        xi = rows[i, 0]
+        yi = rows[i, 1]
+        vxi = rows[i, 2]
+        vyi = rows[i, 3]
+        ri = rows[i, 4]
         fx = 0.0
         fy = 0.0
         nct = 0
         ovmax = 0.0
-        for q in range(nstart[i], nstart[i + 1]):
-            t = nbr[q]
-            dx = min_image(xi - pos[t, 0], per_x, lx)
-            dy = min_image(yi - pos[t, 1], per_y, ly)
-            rsum = ri + radius[t]
-            d2 = dx * dx + dy * dy
-            dvx = vxi - vd[t, 0]
-            dvy = vyi - vd[t, 1]
-            if d2 >= rsum * rsum:
-                if dt_edge <= 0.0:
-                    continue
-                lim = rsum + min(0.5 * dt_edge * np.sqrt(dvx * dvx + dvy * dvy), reach)
-                if d2 >= lim * lim:
-                    continue
-            if d2 == 0.0:
-                continue
-            d = np.sqrt(d2)
-            inv = 1.0 / d
-            nx = dx * inv
-            ny = dy * inv
-            delta = rsum - d
-            vn = dvx * nx + dvy * ny
-            w = edge_weight(delta, vn, dt_edge)
-            if w == 0.0:
-                continue
-            et = etp[q]
-            if mode == 1:
-                dvx = vn * nx
-                dvy = vn * ny
-            fx += w * (k * delta * nx - et * dvx)
-            fy += w * (k * delta * ny - et * dvy)
-            if want_stats and delta > 0.0:
+        for u in range(gstart[s], gstart[s + 1]):
+            e = gent[u]
+            p = e >> 1
+            sg = 1.0 - 2.0 * (e & 1)  # -1 as the pair's second grain: exact, and no branch
+            fx += sg * pf[p, 0]
+            fy += sg * pf[p, 1]
+            if want_stats and pov[p] > 0.0:
                 nct += 1
-                ov = delta / min(ri, radius[t])
-                if ov > ovmax:
-                    ovmax = ov
+                if pov[p] > ovmax:
+                    ovmax = pov[p]
         nwall = 0
-        if not fixed[i]:
+        if not fixed[i] and near_sides(bounds, xi, yi, ri + 2.0 * reach):
             for side in range(4):
                 is_wall, delta, nx, ny = wall_contact(kinds, bounds, side, xi, yi, ri)
                 if not is_wall:
                     continue
                 if delta < -reach:
                     continue
-                # overlap rate: the grain's velocity towards the wall
                 vn = -(vxi * nx + vyi * ny)
                 w = edge_weight(delta, vn, dt_edge)
                 if w == 0.0:
@@ -364,6 +314,21 @@ def forces(pos, vd, radius, mass, fixed, nstart, nbr, etp, k, wm, mode,  # noqa:
         if h > 0.0 and not fixed[i]:
             vel[i, 0] += h * ((fx + ext[i, 0]) / mass[i] + gx)
             vel[i, 1] += h * ((fy + ext[i, 1]) / mass[i] + gy)
+
+
+@nb.njit(inline="always", **JIT)
+def near_sides(bounds, xi, yi, reach):
+    """Whether a grain centred at (xi, yi) is within ``reach`` (m) of a side's line.
+
+    A spring wall (whole or a patch's segment, :func:`wall_contact`) lies on its side's
+    line, so a grain farther than r + the edge reach from every line meets none: the
+    contact passes give r + twice the reach, a margin far above round-off, and skip the
+    four sides' contact tests (most grains of a large box), with unchanged results. Every
+    test of :func:`_boundary` needs the centre within r of a line or beyond it:
+    :func:`verlet_first` gives 2 r (the rounding of x - 2 r <= x - r keeps it exact).
+    """
+    return (xi - reach <= bounds[0] or xi + reach >= bounds[1] or yi - reach <= bounds[2]
+            or yi + reach >= bounds[3])
 
 
 @nb.njit(inline="always", **JIT)
@@ -473,13 +438,15 @@ def _disp2(i, pos, pos0, per_x, per_y, lx, ly):
 
 
 @nb.njit(parallel=True, **JIT)
-def verlet_first(pos, vel, force, ext, mass, radius, fixed, gx, gy, dt, vpred, bounds, kinds,
+def verlet_first(pos, vel, force, ext, mass, radius, fixed, gx, gy, dt, rows, bounds, kinds,
                  flags, pos0, per_x, per_y, lx, ly):
     """First part of a velocity-Verlet step, one pass over the grains.
 
-    v += a dt/2; x += v dt; boundaries; vpred = v + a dt/2 (the velocity predicted to
-    the end of the step, for the dashpots). Returns (largest squared displacement since
-    the neighbour list was built, number of grains flagged for reinsertion).
+    v += a dt/2; x += v dt; boundaries; then the grain's packed row for the contact pass,
+    ``rows[i]`` = [x, y, vx~, vy~, r] with v~ = v + a dt/2 the velocity predicted to the
+    end of the step, for the dashpots (zero for fixed grains; :func:`pack_rows`). Returns
+    (largest squared displacement since the neighbour list was built, number of grains
+    flagged for reinsertion).
     """
     h = 0.5 * dt
     m = 0.0
@@ -487,8 +454,11 @@ def verlet_first(pos, vel, force, ext, mass, radius, fixed, gx, gy, dt, vpred, b
     for i in nb.prange(pos.shape[0]):
         flags[i] = 0
         if fixed[i]:
-            vpred[i, 0] = 0.0
-            vpred[i, 1] = 0.0
+            rows[i, 0] = pos[i, 0]
+            rows[i, 1] = pos[i, 1]
+            rows[i, 2] = 0.0
+            rows[i, 3] = 0.0
+            rows[i, 4] = radius[i]
             continue
         ax = (force[i, 0] + ext[i, 0]) / mass[i] + gx
         ay = (force[i, 1] + ext[i, 1]) / mass[i] + gy
@@ -496,13 +466,30 @@ def verlet_first(pos, vel, force, ext, mass, radius, fixed, gx, gy, dt, vpred, b
         vel[i, 1] += h * ay
         pos[i, 0] += dt * vel[i, 0]
         pos[i, 1] += dt * vel[i, 1]
-        f = _boundary(i, pos, vel, radius, bounds, kinds)
+        f = 0
+        if near_sides(bounds, pos[i, 0], pos[i, 1], 2.0 * radius[i]):
+            f = _boundary(i, pos, vel, radius, bounds, kinds)
         flags[i] = f
         nflag += min(f, 1)
-        vpred[i, 0] = vel[i, 0] + h * ax
-        vpred[i, 1] = vel[i, 1] + h * ay
+        rows[i, 0] = pos[i, 0]
+        rows[i, 1] = pos[i, 1]
+        rows[i, 2] = vel[i, 0] + h * ax
+        rows[i, 3] = vel[i, 1] + h * ay
+        rows[i, 4] = radius[i]
         m = max(m, _disp2(i, pos, pos0, per_x, per_y, lx, ly))
     return m, nflag
+
+
+@nb.njit(parallel=True, **JIT)
+def pack_rows(pos, vel, radius, rows):
+    """rows[i] = [x, y, vx, vy, r]: the contact pass's input at fixed time (velocities
+    ``vel`` for the dashpots)."""
+    for i in nb.prange(pos.shape[0]):
+        rows[i, 0] = pos[i, 0]
+        rows[i, 1] = pos[i, 1]
+        rows[i, 2] = vel[i, 0]
+        rows[i, 3] = vel[i, 1]
+        rows[i, 4] = radius[i]
 
 
 @nb.njit(parallel=True, **JIT)

@@ -20,13 +20,19 @@ class HalfList:
     ``pa``, ``pb`` (slots of each pair), ``etp`` (dashpots, kg/s), ``pf`` (force buffer),
     ``pov`` (overlaps) have the list's length ``npair``; ``gstart``, ``gent`` list each
     slot's entries sorted by neighbour grain (:func:`kernels.grain_entries`).
+
+    ``cols``: columns of ``pf`` (4 with friction: forces and torques; 2 for the
+    frictionless kernels); ``rows``: keep the packed slot rows (the frictional kernels'
+    input; the frictionless ones read the grain arrays).
     """
 
-    def __init__(self, n):
+    def __init__(self, n, cols=4, rows=True):
         self.n = n
+        self.cols, self.rows = cols, rows
         self.rank = np.arange(n, dtype=np.int64)
-        self.sp = np.zeros((n, SP_COLS))
-        self._sp2 = np.zeros((n, SP_COLS))
+        nr = n if rows else 0
+        self.sp = np.zeros((nr, SP_COLS))
+        self._sp2 = np.zeros((nr, SP_COLS))
         self.pstart = np.zeros(n + 1, dtype=np.int64)
         self.gstart = np.zeros(n + 1, dtype=np.int64)
         self.cnt = np.zeros(n, dtype=np.int64)
@@ -40,7 +46,7 @@ class HalfList:
         cap = int(1.25 * m) + 16
         self._pa, self._pb = np.zeros(cap, np.int32), np.zeros(cap, np.int32)
         self._etp, self._pov = np.zeros(cap), np.zeros(cap)
-        self._pf = np.zeros((cap, 4))
+        self._pf = np.zeros((cap, self.cols))
         self._gent = np.zeros(2 * cap, np.int32)
         self._cap = cap
 
@@ -61,8 +67,9 @@ class HalfList:
         PK.half_fill(*args, self.pstart, self.pa, self.pb, self.etp, law.hertz, law.k, law.estar,
                      law.eta, law.c_zeta)
         PK.grain_entries(self.n, m, self.pa, self.pb, eng.order, self.gstart, self.gent)
-        PK.permute_rows(self.sp, self.rank, eng.order, self._sp2)
-        self.sp, self._sp2 = self._sp2, self.sp
+        if self.rows:
+            PK.permute_rows(self.sp, self.rank, eng.order, self._sp2)
+            self.sp, self._sp2 = self._sp2, self.sp
         self.rank[eng.order] = np.arange(self.n, dtype=np.int64)
 
     def grains(self, order):
