@@ -258,6 +258,9 @@ def copy_bandwidth(mb=256, repeat=7):
     return 2.0 * a.nbytes / best
 
 
+PASSES = {2: "two", 3: "three"}  # the frictionless step's passes: step_bytes of the floor's run
+
+
 def step_bytes(eng):
     """Bytes one frictionless step moves between memory and the core, counted from the
     arrays its three passes touch: each array read once per pass (neighbours' rows are
@@ -296,7 +299,7 @@ def floor_worker(n, steps):
     nbytes = step_bytes(eng)
     return {"n": n, "steps": steps, "bytes_per_grain": nbytes / n, "bandwidth": bw,
             "floor_ns": nbytes / bw / n * 1e9, "cpu_ns": cpu / (n * steps) * 1e9,
-            "load": os.getloadavg()[0]}
+            "load": os.getloadavg()[0], "passes": 3}
 
 
 def million_worker(n, steps):
@@ -526,8 +529,9 @@ def markdown(res) -> str:
     fl = res.get("floor")
     if fl:
         lines += ["", f"Memory-bandwidth floor, frictionless, {_n(fl['n'])} discs: a step moves "
-                  f"{fl['bytes_per_grain']:.0f} B per grain (`step_bytes`: the arrays its two "
-                  f"passes read and write), one core copies {fl['bandwidth'] / 1e9:.1f} GB/s "
+                  f"{fl['bytes_per_grain']:.0f} B per grain (`step_bytes`: the arrays its "
+                  f"{PASSES[fl.get('passes', 2)]} passes read and write), one core copies "
+                  f"{fl['bandwidth'] / 1e9:.1f} GB/s "
                   "(numpy copy of 256 MiB, read + write), so the floor is "
                   f"{fl['floor_ns']:.1f} ns per particle-step; measured "
                   f"{fl['cpu_ns']:.1f} ns (CPU), **{fl['cpu_ns'] / fl['floor_ns']:.2f}x** the "
