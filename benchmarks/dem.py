@@ -258,23 +258,29 @@ def copy_bandwidth(mb=256, repeat=7):
     return 2.0 * a.nbytes / best
 
 
+PASSES = {2: "two", 3: "three"}  # the frictionless step's passes: step_bytes of the floor's run
+
+
 def step_bytes(eng):
     """Bytes one frictionless step moves between memory and the core, counted from the
-    arrays its two passes touch: each array read once per pass (neighbours' rows are
+    arrays its three passes touch: each array read once per pass (neighbours' rows are
     reused from cache), a written array once more (write-back), list build amortised
     out. Pass 1 (verlet_first): position, velocity (read + write), force, fluid force,
-    mass, radius, fixed, predicted velocity (write), flags (write), list positions;
-    pass 2 (forces): position, predicted velocity, radius, mass, fixed, the list (offsets,
-    neighbours, dashpots), force (write), velocity (read + write), fluid force."""
-    p = eng.p
-    m = int(eng.nstart[-1])
+    mass, radius, fixed, list positions, packed rows [x, y, v~, r] (write), flags (write);
+    pass 2 (hooke_pairs): each pair's grains, dashpot and force (write), the rows;
+    pass 3 (hooke_sums): slots, entry offsets, entries, pair forces, rows, mass, fixed,
+    force (write), velocity (read + write), fluid force."""
+    p, half = eng.p, eng.half
+    m = half.npair
     first = (2 * p.position.nbytes + 2 * p.velocity.nbytes + p.force.nbytes
              + p.fluid_force.nbytes + p.mass.nbytes + p.radius.nbytes + p.fixed.nbytes
-             + eng.vpred.nbytes + eng.flags.nbytes + eng.pos0.nbytes)
-    second = (p.position.nbytes + eng.vpred.nbytes + p.radius.nbytes + p.mass.nbytes
-              + p.fixed.nbytes + eng.nstart.nbytes + m * (eng.nbr.itemsize + eng.etp.itemsize)
-              + p.force.nbytes + 2 * p.velocity.nbytes + p.fluid_force.nbytes)
-    return first + second
+             + eng.pos0.nbytes + 2 * eng.rows.nbytes + eng.flags.nbytes)
+    pairs = (m * (eng.ga.itemsize + eng.gb.itemsize + half.etp.itemsize)
+             + 2 * half.pf.nbytes + eng.rows.nbytes)
+    sums = (eng.order.nbytes + half.gstart.nbytes + half.gent.nbytes + half.pf.nbytes
+            + eng.rows.nbytes + p.mass.nbytes + p.fixed.nbytes + 2 * p.force.nbytes
+            + 2 * p.velocity.nbytes + p.fluid_force.nbytes)
+    return first + pairs + sums
 
 
 def floor_worker(n, steps):
@@ -293,7 +299,7 @@ def floor_worker(n, steps):
     nbytes = step_bytes(eng)
     return {"n": n, "steps": steps, "bytes_per_grain": nbytes / n, "bandwidth": bw,
             "floor_ns": nbytes / bw / n * 1e9, "cpu_ns": cpu / (n * steps) * 1e9,
-            "load": os.getloadavg()[0]}
+            "load": os.getloadavg()[0], "passes": 3}
 
 
 def million_worker(n, steps):
@@ -523,8 +529,9 @@ def markdown(res) -> str:
     fl = res.get("floor")
     if fl:
         lines += ["", f"Memory-bandwidth floor, frictionless, {_n(fl['n'])} discs: a step moves "
-                  f"{fl['bytes_per_grain']:.0f} B per grain (`step_bytes`: the arrays its two "
-                  f"passes read and write), one core copies {fl['bandwidth'] / 1e9:.1f} GB/s "
+                  f"{fl['bytes_per_grain']:.0f} B per grain (`step_bytes`: the arrays its "
+                  f"{PASSES[fl.get('passes', 2)]} passes read and write), one core copies "
+                  f"{fl['bandwidth'] / 1e9:.1f} GB/s "
                   "(numpy copy of 256 MiB, read + write), so the floor is "
                   f"{fl['floor_ns']:.1f} ns per particle-step; measured "
                   f"{fl['cpu_ns']:.1f} ns (CPU), **{fl['cpu_ns'] / fl['floor_ns']:.2f}x** the "
