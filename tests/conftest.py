@@ -16,11 +16,38 @@ CLI tests) and returns its path, with the overrides written into case.toml.
 from __future__ import annotations
 
 import copy
+import os
 
 import pytest
 import tomli_w
 
 import fvdem
+
+#: the thread settings this session started with: a module that sets them at import (a
+#: benchmark or study script imported by a test) must not change them for later tests, or
+#: numba's config (re-read from the environment at each compilation) says one thread where
+#: the pool has more, and tests that need two threads skip
+_THREAD_ENV = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                                              "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
+
+
+def _restore_thread_env():
+    for k, v in _THREAD_ENV.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
+def pytest_collection_finish(session):
+    _restore_thread_env()
+
+
+@pytest.fixture(autouse=True)
+def _thread_env_kept():
+    yield
+    _restore_thread_env()
+
 
 # --------------------------------------------------------------------------- base cases
 BASES: dict[str, dict] = {
