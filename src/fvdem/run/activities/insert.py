@@ -22,9 +22,8 @@ import math
 import numpy as np
 
 from fvdem.particles import insert as ins
-from fvdem.run.activities.base import Activity
 from fvdem.run.activities.schedules import AnyOf, TimeInterval
-from fvdem.run.activities.writers import check_resumed_series, open_series
+from fvdem.run.activities.writers import CSVActivity, check_resumed_series, open_series
 
 __all__ = ["INSERT_UNITS", "Insertion", "insert_activities"]
 
@@ -32,10 +31,11 @@ INSERT_UNITS = {"time": "s", "id": "1", "insert": "1", "x": "m", "y": "m", "vx":
                 "vy": "m/s", "diameter": "m"}
 
 
-class Insertion(Activity):
+class Insertion(CSVActivity):
     """Every ``[[particles.insert]]`` table of the case of ``sim`` (module docstring)."""
 
     name = "insert"
+    increasing = False  # the grains of one insertion share its time
     order = 5  # after the blow-up check (0), before the writers (10): outputs see them
 
     def __init__(self, sim):
@@ -71,24 +71,13 @@ class Insertion(Activity):
 
     # -- files ----------------------------------------------------------------------
     def check_resume(self, sim):
-        check_resumed_series(sim, self.path, INSERT_UNITS, INSERT_UNITS, increasing=False)
+        check_resumed_series(sim, self.path, INSERT_UNITS, INSERT_UNITS,
+                             increasing=self.increasing)
 
     def start(self, sim):
         if self.path is not None:
             self.csv = open_series(sim, self.path, INSERT_UNITS, INSERT_UNITS,
-                                   increasing=False)
-
-    def flush(self, fsync=False):
-        if self.csv is not None:
-            self.csv.flush(fsync=fsync)
-
-    def rewind(self, sim, time):
-        if self.csv is not None:
-            self.csv.truncate_after(time)
-
-    def finish(self, sim):
-        if self.csv is not None:
-            self.csv.close()
+                                   increasing=self.increasing)
 
     # -- the work ---------------------------------------------------------------------
     def owed(self, t) -> list[int]:

@@ -14,8 +14,8 @@ from fvdem.io.series import CSVSeries, check_series, resume_series
 from fvdem.io.vtk import VTKSeries
 from fvdem.run.activities.base import Activity
 
-__all__ = ["ReinsertionLog", "SeriesWriter", "VTKWriter", "open_series", "series_key",
-           "series_records"]
+__all__ = ["CSVActivity", "ReinsertionLog", "SeriesWriter", "VTKWriter", "open_series",
+           "series_key", "series_records"]
 
 
 def series_key(sim, path) -> str:
@@ -93,7 +93,29 @@ class VTKWriter(Activity):
             s.truncate_after(time)
 
 
-class SeriesWriter(Activity):
+class CSVActivity(Activity):
+    """An activity that writes one CSV series, ``self.csv`` (None while nothing is
+    written): flushed, cut back after a time on a rewind, and closed at the end.
+    ``increasing``: the series' times strictly increase; False for event logs, whose
+    rows of one event share its time (the file is opened and rewound alike)."""
+
+    csv = None
+    increasing = True
+
+    def flush(self, fsync=False):
+        if self.csv is not None:
+            self.csv.flush(fsync=fsync)
+
+    def rewind(self, sim, time):
+        if self.csv is not None:
+            self.csv.truncate_after(time, increasing=self.increasing)
+
+    def finish(self, sim):
+        if self.csv is not None:
+            self.csv.close()
+
+
+class SeriesWriter(CSVActivity):
     """A CSV time series ``postProcessing/<name>.csv`` of rows ``row(sim) -> dict``.
 
     Parameters
@@ -150,20 +172,8 @@ class SeriesWriter(Activity):
             return {c: [] for c in self.columns}
         return self.csv.read()
 
-    def flush(self, fsync=False):
-        if self.csv is not None:
-            self.csv.flush(fsync=fsync)
 
-    def rewind(self, sim, time):
-        if self.csv is not None:
-            self.csv.truncate_after(time)
-
-    def finish(self, sim):
-        if self.csv is not None:
-            self.csv.close()
-
-
-class EventLog(Activity):
+class EventLog(CSVActivity):
     """A CSV of events (one row each) fed by a listener list of the simulation: the
     subclass names its ``units`` (columns), its ``source`` (the attribute of the
     simulation that holds ``listeners``) and turns one event into rows (``_event``)."""
@@ -172,6 +182,7 @@ class EventLog(Activity):
     order = 10
     units: dict = {}
     source = ""
+    increasing = False  # several grains of one event share its time
 
     def __init__(self, path):
         super().__init__()
@@ -179,26 +190,21 @@ class EventLog(Activity):
         self.csv = None
 
     def check_resume(self, sim):
-        check_resumed_series(sim, self.path, self.units, self.units, increasing=False)
+        check_resumed_series(sim, self.path, self.units, self.units,
+                             increasing=self.increasing)
 
     def start(self, sim):
         # several grains of one event share its time: times need only not decrease
-        self.csv = open_series(sim, self.path, self.units, self.units, increasing=False)
+        self.csv = open_series(sim, self.path, self.units, self.units,
+                               increasing=self.increasing)
         self._sim = sim
         getattr(sim, self.source).listeners.append(self._event)
-
-    def flush(self, fsync=False):
-        self.csv.flush(fsync=fsync)
-
-    def rewind(self, sim, time):
-        self.csv.truncate_after(time, increasing=False)   # as opened: ties are one event
 
     def finish(self, sim):
         listeners = getattr(sim, self.source).listeners
         if self._event in listeners:
             listeners.remove(self._event)
-        if self.csv is not None:
-            self.csv.close()
+        super().finish(sim)
 
 
 class ReinsertionLog(EventLog):
