@@ -22,6 +22,19 @@ import scipy.sparse as sp
 from fvdem.coupling.kernels import disc_cell_overlaps
 
 
+def grain_columns(position, radius):
+    """``(x, y, radius)`` contiguous float64 columns of the grains (N,) each, checked:
+    N agrees, radii > 0 m, positions finite (ValueError otherwise)."""
+    position = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 2)
+    radius = np.ascontiguousarray(radius, dtype=np.float64).reshape(-1)
+    if radius.shape[0] != position.shape[0]:
+        raise ValueError("position (N, 2) and radius (N,) disagree on N")
+    if np.any(radius <= 0) or not np.all(np.isfinite(position)):
+        raise ValueError("radii must be > 0 m and positions finite")
+    return (np.ascontiguousarray(position[:, 0]), np.ascontiguousarray(position[:, 1]),
+            radius)
+
+
 class ExactAreaDeposition:
     """Exact disc-rectangle overlap areas on a :class:`~fvdem.grid.mesh.StaggeredGrid`.
 
@@ -41,15 +54,9 @@ class ExactAreaDeposition:
         ----------
         position : (N, 2) array, m.  radius : (N,) array, m.
         """
-        position = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 2)
-        radius = np.ascontiguousarray(radius, dtype=np.float64).reshape(-1)
-        if radius.shape[0] != position.shape[0]:
-            raise ValueError("position (N, 2) and radius (N,) disagree on N")
-        if np.any(radius <= 0) or not np.all(np.isfinite(position)):
-            raise ValueError("radii must be > 0 m and positions finite")
+        x, y, radius = grain_columns(position, radius)
         g = self.grid
-        return disc_cell_overlaps(np.ascontiguousarray(position[:, 0]),
-                                  np.ascontiguousarray(position[:, 1]), radius,
+        return disc_cell_overlaps(x, y, radius,
                                   float(g.origin[0]), float(g.origin[1]), g.dx, g.dy,
                                   int(g.nx), int(g.ny))
 

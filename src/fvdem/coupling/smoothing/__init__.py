@@ -57,6 +57,7 @@ import scipy.sparse as sp
 
 from fvdem.coupling.kernels import gaussian_cell_weights
 from fvdem.coupling.smoothing import kernels as K
+from fvdem.coupling.voidfraction import grain_columns
 
 CUT = 3.0          # kernel truncated at CUT sigma along each axis (then normalised)
 SLIP_CAP = 2.0     # undisturbed slip at most SLIP_CAP x the slip seen
@@ -98,15 +99,9 @@ class KernelDeposition:
 
     def overlaps(self, position, radius):
         """CSR triplet (indptr, cells, areas) of the grains' kernel weights, m^2."""
-        position = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 2)
-        radius = np.ascontiguousarray(radius, dtype=np.float64).reshape(-1)
-        if radius.shape[0] != position.shape[0]:
-            raise ValueError("position (N, 2) and radius (N,) disagree on N")
-        if np.any(radius <= 0) or not np.all(np.isfinite(position)):
-            raise ValueError("radii must be > 0 m and positions finite")
+        x, y, radius = grain_columns(position, radius)
         g = self.grid
-        return gaussian_cell_weights(np.ascontiguousarray(position[:, 0]),
-                                     np.ascontiguousarray(position[:, 1]), np.pi * radius**2,
+        return gaussian_cell_weights(x, y, np.pi * radius**2,
                                      self.sigma, CUT, float(g.origin[0]), float(g.origin[1]),
                                      g.dx, g.dy, int(g.nx), int(g.ny))
 
