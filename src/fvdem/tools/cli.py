@@ -169,16 +169,8 @@ def cmd_new(a):
         for line in new_from_state(src, dst, a.at):
             print(line)
         return 0
-    if not (src / "case.toml").is_file():
-        raise CaseError(f"{src}: no case.toml to copy (give a case directory with --from)")
-    if dst.exists():
-        raise CaseError(f"{dst}: already exists; choose a new name")
-    inside = dst.resolve()
-    if inside == src.resolve() or src.resolve() in inside.parents:
-        raise CaseError(f"{dst}: is inside the case it would copy ({src}); copying a folder "
-                        "into itself never ends: give a NAME outside it, e.g. "
-                        f"`fvdem new {src.resolve().parent / (src.resolve().name + '-copy')} "
-                        f"--from {src}`")
+    from fvdem.tools.state import check_copy
+    check_copy(src, dst)
     from fvdem.io.lock import LOCK_NAME  # a running source case's lock stays with it
     # the outputs of runs, plots and studies (figures/, results/) stay with the source; the
     # copy is made beside dst and renamed into place, so a copy stopped half-way (Ctrl-C, a

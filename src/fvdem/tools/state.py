@@ -28,6 +28,22 @@ def _pick_output(r, src, time):
     return k, float(times[k])
 
 
+def check_copy(src: Path, dst: Path) -> None:
+    """The refusals of ``fvdem new NAME --from CASE`` (with or without ``--at``): CASE must
+    hold a case.toml, NAME must not exist and must not lie inside CASE (a copy into itself
+    never ends); CaseError otherwise."""
+    if not (src / "case.toml").is_file():
+        raise CaseError(f"{src}: no case.toml to copy (give a case directory with --from)")
+    if dst.exists():
+        raise CaseError(f"{dst}: already exists; choose a new name")
+    inside = dst.resolve()
+    if inside == src.resolve() or src.resolve() in inside.parents:
+        raise CaseError(f"{dst}: is inside the case it would copy ({src}); copying a folder "
+                        "into itself never ends: give a NAME outside it, e.g. "
+                        f"`fvdem new {src.resolve().parent / (src.resolve().name + '-copy')} "
+                        f"--from {src}`")
+
+
 def new_from_state(src, dst, time) -> list[str]:
     """Make case ``dst`` from case ``src`` with the grains (and gas) of its output at
     ``time`` (s; the nearest output). Returns the lines to print."""
@@ -37,14 +53,7 @@ def new_from_state(src, dst, time) -> list[str]:
     from fvdem.io.read import read
     from fvdem.schema.units import file_scale
     src, dst = Path(src), Path(dst)
-    if not (src / "case.toml").is_file():
-        raise CaseError(f"{src}: no case.toml to copy (give a case directory with --from)")
-    if dst.exists():
-        raise CaseError(f"{dst}: already exists; choose a new name")
-    inside = dst.resolve()
-    if inside == src.resolve() or src.resolve() in inside.parents:
-        raise CaseError(f"{dst}: is inside the case it would copy ({src}): give a NAME outside "
-                        "it")
+    check_copy(src, dst)
     if not (isinstance(time, (int, float)) and math.isfinite(time)):
         raise CaseError(f"--at {time!r}: must be an output time of {src} in s")
     case = load_case(src)
